@@ -27,7 +27,11 @@ from assemblyzoo.envs.chair.problem import (
     build_problem,
     execution_order,
 )
-from assemblyzoo.planners.csp.anytime import UnsatisfiableError, impose_transfers
+from assemblyzoo.planners.csp.anytime import (
+    UnsatisfiableError,
+    impose_transfers,
+    local_sources,
+)
 from assemblyzoo.planners.csp.backtracking import solve_groups
 from assemblyzoo.planners.csp.min_conflicts import neighbourhood
 from assemblyzoo.planners.csp.model import (
@@ -288,7 +292,7 @@ class AnytimeCore:
         """How many h = 0, 1, ... grow the neighbourhood (impose_transfers' ``grew``)."""
         csp = self.problem.csp
         idx = self.index.with_transfers(combo)
-        sources = sorted({v for e, k in combo for v in csp.transfers[e].alternatives[k]})
+        sources = local_sources(csp, self.plan, combo)
         prev, h = neighbourhood(idx, sources, 0), 1
         while True:
             nb = neighbourhood(idx, sources, h)

@@ -11,11 +11,14 @@ DECISIONS where seed A is silent:
 - Prioritised combinations (§IV-B) are the solved set S of the current plan plus one more
   transfer constraint, in an order drawn from ``rng``. Alg. 1's loops (line 7 over h, line 8
   over combinations) run first over the prioritised combinations, then, only if none of them
-  succeeds at any h, over every other n-combination; the last h of each phase is the one at
-  which no neighbourhood grows any more (the whole connected component, Prop. 4.2).
+  succeeds at any h, over every other n-combination, those that share more constraints with
+  the current plan's first; the last h of each phase is the one at which no neighbourhood
+  grows any more (the whole connected component, Prop. 4.2).
 - The neighbourhood of size h is every variable within h constraint-graph edges of the
-  imposed constraints' endpoints, h = 0, 1, ...; min-conflicts gets
-  ``steps_per_variable`` x (neighbourhood size) steps per try.
+  endpoints of the imposed constraints that the seed violates (:func:`local_sources`: the
+  newly imposed ones, Fig. 4d; the kept ones it already satisfies are not re-centred on),
+  h = 0, 1, ...; min-conflicts gets ``steps_per_variable`` x (neighbourhood size) steps per
+  try.
 """
 
 from __future__ import annotations
@@ -65,6 +68,20 @@ class ImposeResult:
         return self.status == "solved"
 
 
+def local_sources(csp: CSP, seed: NDArray[np.int64], choices: Sequence[TransferChoice]
+                  ) -> list[int]:
+    """Sorted endpoints of the transfer constraints in ``choices`` that ``seed`` violates.
+
+    The centre of the local neighbourhood (seed A Fig. 4d: the newly imposed constraints).
+    """
+    out: set[int] = set()
+    for e, k in choices:
+        x, y = csp.transfers[e].alternatives[k]
+        if csp.labels[x][int(seed[x])] != csp.labels[y][int(seed[y])]:
+            out.update((x, y))
+    return sorted(out)
+
+
 def impose_transfers(csp: CSP, seed: NDArray[np.int64], choices: Sequence[TransferChoice], *,
                      rng: np.random.Generator, budget: int, method: str = "min-conflicts",
                      h_levels: Sequence[int] | None = None, steps_per_variable: int = 25,
@@ -82,8 +99,8 @@ def impose_transfers(csp: CSP, seed: NDArray[np.int64], choices: Sequence[Transf
     base = index if index is not None else BitIndex(csp)
     idx = base.with_transfers(choices)
     stats = SearchStats()
-    sources = sorted({v for e, k in choices for v in csp.transfers[e].alternatives[k]})
     seed = np.asarray(seed, dtype=np.int64)
+    sources = local_sources(csp, seed, choices)
     levels = range(csp.n_vars + 1) if h_levels is None else h_levels
     prev: tuple[int, ...] | None = None
     h, grew = -1, False
@@ -129,15 +146,37 @@ class AnytimeReport:
     stats: SearchStats
 
 
-def _combinations(csp: CSP, n: int, order: Sequence[int], skip: set[frozenset]
-                  ) -> Iterator[tuple[TransferChoice, ...]]:
-    """Every n-combination of transfer constraints on distinct transfers, lazily."""
-    for subset in itertools.combinations(order, n):
-        alts = [range(len(csp.transfers[e].alternatives)) for e in subset]
-        for ks in itertools.product(*alts):
-            combo = tuple(sorted(zip(subset, ks, strict=True)))
-            if frozenset(combo) not in skip:
-                yield combo
+def _combinations(csp: CSP, kept: Sequence[TransferChoice], order: Sequence[int],
+                  skip: set[frozenset]) -> Iterator[tuple[TransferChoice, ...]]:
+    """Every (|kept| + 1)-combination of transfer constraints on distinct transfers, lazily.
+
+    Those sharing more constraints with ``kept`` come first (module DECISION): drop j kept
+    constraints, j = 1, 2, ..., and add j + 1 constraints that are not kept (j = 0 are the
+    prioritised ones). A dropped transfer can come back only through another alternative,
+    so at most (transfers not kept - 1) single-alternative constraints are dropped.
+    """
+    rank = {e: i for i, e in enumerate(order)}
+    ranked = sorted(kept, key=lambda c: rank[c[0]])
+    single = [c for c in ranked if len(csp.transfers[c[0]].alternatives) == 1]
+    multi = [c for c in ranked if len(csp.transfers[c[0]].alternatives) > 1]
+    spare = len(csp.transfers) - len(ranked) - 1
+    for j in range(1, len(ranked) + 1):
+        for j_multi in range(min(j, len(multi)) + 1):
+            if j - j_multi > spare:
+                continue
+            for drop_single in itertools.combinations(single, j - j_multi):
+                for drop_multi in itertools.combinations(multi, j_multi):
+                    drop = set(drop_single) | set(drop_multi)
+                    stay = [c for c in ranked if c not in drop]
+                    used = {e for e, _ in stay} | {e for e, _ in drop_single}
+                    others = [e for e in order if e not in used]
+                    for subset in itertools.combinations(others, j + 1):
+                        alts = [range(len(csp.transfers[e].alternatives)) for e in subset]
+                        for ks in itertools.product(*alts):
+                            add = list(zip(subset, ks, strict=True))
+                            combo = tuple(sorted((*stay, *add)))
+                            if not drop.intersection(add) and frozenset(combo) not in skip:
+                                yield combo
 
 
 def anytime_regrasp(csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
@@ -184,7 +223,7 @@ def anytime_regrasp(csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
             while found is None:
                 any_grew = False
                 combos = (iter(prioritised) if phase == "prioritised"
-                          else _combinations(csp, n, order, tried))
+                          else _combinations(csp, kept, order, tried))
                 for combo in combos:
                     left = budget - total.work
                     if left <= 0 or (stop is not None and stop()):

@@ -45,14 +45,96 @@ def _conflicted(index: BitIndex, assign: NDArray[np.int64], v: int) -> bool:
     return any(not (index.rows[(u, v)][int(assign[u])] >> a) & 1 for u in index.neighbours[v])
 
 
+def _chains(index: BitIndex, free: set[int]) -> dict[int, tuple[int, ...]]:
+    """Free variables joined by imposed transfer constraints, as sorted chains (size >= 2)."""
+    parent = {v: v for v in free}
+
+    def root(v: int) -> int:
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    for x, y in index.links:
+        if x in free and y in free:
+            parent[root(x)] = root(y)
+    groups: dict[int, list[int]] = {}
+    for v in sorted(free):
+        groups.setdefault(root(v), []).append(v)
+    return {v: tuple(g) for g in groups.values() if len(g) > 1 for v in g}
+
+
+_FORBIDDEN = np.iinfo(np.int64).max // 4
+
+
+def _value_conflicts(index: BitIndex, assign: NDArray[np.int64], v: int, skip: set[int] | tuple,
+                     stats: SearchStats) -> NDArray[np.int64]:
+    """Per value of ``v``: constraints violated with its neighbours outside ``skip``."""
+    d = index.csp.domain_sizes[v]
+    count = np.zeros(d, dtype=np.int64)
+    for u in index.neighbours[v]:
+        if u in skip:
+            continue
+        stats.checks += 1
+        count += ~_bool_bits(index.rows[(u, v)][int(assign[u])], d)
+    count[~_bool_bits(index.unary[v], d)] = _FORBIDDEN
+    return count
+
+
+def _pick(rng: np.random.Generator, count: NDArray[np.int64]) -> int:
+    best = np.flatnonzero(count == count.min())
+    return int(best[int(rng.integers(len(best)))])
+
+
+def _chain_move(index: BitIndex, assign: NDArray[np.int64], chain: tuple[int, ...],
+                rng: np.random.Generator, stats: SearchStats) -> bool:
+    """Give a whole chain one grasp label at once (the compound move of the module DECISION).
+
+    The label minimises the summed conflicts with the variables outside the chain, each member
+    taking its best value with that label; members are then assigned in order, counting the
+    members already placed. False when no label is allowed for every member.
+    """
+    members = set(chain)
+    base = {u: _value_conflicts(index, assign, u, members, stats) for u in chain}
+    cost: dict[int, int] = {}
+    for u in chain:
+        lab = index.csp.labels[u]
+        ok = base[u] < _FORBIDDEN
+        per_label: dict[int, int] = {}
+        for g, c in zip(lab[ok].tolist(), base[u][ok].tolist(), strict=True):
+            if c < per_label.get(g, _FORBIDDEN):
+                per_label[g] = c
+        cost = per_label if u == chain[0] else {g: cost[g] + c for g, c in per_label.items()
+                                                 if g in cost}
+    if not cost:
+        return False
+    low = min(cost.values())
+    ties = sorted(g for g, c in cost.items() if c == low)
+    g = ties[int(rng.integers(len(ties)))]
+    placed: list[int] = []
+    for u in chain:
+        d = index.csp.domain_sizes[u]
+        count = base[u].copy()
+        for w in placed:
+            if (w, u) in index.rows:
+                stats.checks += 1
+                count += ~_bool_bits(index.rows[(w, u)][int(assign[w])], d)
+        count[index.csp.labels[u] != g] = _FORBIDDEN
+        assign[u] = _pick(rng, count)
+        placed.append(u)
+    return True
+
+
 def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random.Generator,
                   max_steps: int, variables: Sequence[int] | None = None) -> SearchResult:
     """Repair ``initial`` by min-conflicts within ``variables`` (others are frozen).
 
     Each step picks a conflicted free variable uniformly and gives it a value with the fewest
-    conflicting constraints (ties broken uniformly; the unary mask is hard). Status "solved"
-    when no constraint is violated, "unsat" when a violation lies between frozen variables
-    only (no repair inside the neighbourhood can fix it), "budget" after ``max_steps`` steps.
+    conflicting constraints (ties broken uniformly; the unary mask is hard); a variable on a
+    chain of imposed transfer constraints moves with its chain (:func:`_chain_move`, one step
+    per member). Status "solved" when no constraint is violated, "unsat" when a violation
+    lies between frozen variables only (no repair inside the neighbourhood can fix it),
+    "budget" after ``max_steps`` steps.
     """
     csp = index.csp
     assign = np.asarray(initial, dtype=np.int64).copy()
@@ -70,6 +152,7 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
                 u not in free_set and not (index.rows[(u, v)][int(assign[u])] >> a) & 1
                 for u in index.neighbours[v]):
             return SearchResult("unsat", None, stats)
+    chains = _chains(index, free_set)
     # Only free variables and their neighbours can change conflict state.
     watch = sorted(free_set.union(*(index.neighbours[v] for v in free)))
     while True:
@@ -85,13 +168,11 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
                 return SearchResult("unsat", None, stats)
         if stats.steps >= max_steps:
             return SearchResult("budget", None, stats)
-        stats.steps += 1
         v = movable[int(rng.integers(len(movable)))]
-        d = csp.domain_sizes[v]
-        count = np.zeros(d, dtype=np.int64)
-        for u in index.neighbours[v]:
-            stats.checks += 1
-            count += ~_bool_bits(index.rows[(u, v)][int(assign[u])], d)
-        count[~_bool_bits(index.unary[v], d)] = np.iinfo(np.int64).max // 2
-        best = np.flatnonzero(count == count.min())
-        assign[v] = int(best[int(rng.integers(len(best)))])
+        if v in chains and stats.steps + len(chains[v]) > max_steps:
+            return SearchResult("budget", None, stats)
+        if v in chains and _chain_move(index, assign, chains[v], rng, stats):
+            stats.steps += len(chains[v])
+            continue
+        stats.steps += 1
+        assign[v] = _pick(rng, _value_conflicts(index, assign, v, (), stats))

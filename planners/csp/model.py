@@ -269,6 +269,7 @@ class BitIndex:
             nbrs[i].append(j)
             nbrs[j].append(i)
         self.neighbours = tuple(tuple(sorted(n)) for n in nbrs)
+        self.links: tuple[tuple[int, int], ...] = ()  # imposed transfer constraints (x, x')
         self._label_bits: list[dict[int, int]] | None = None
 
     @property
@@ -290,8 +291,10 @@ class BitIndex:
         new.csp, new.unary, new._label_bits = self.csp, self.unary, self.label_bits
         new.rows = dict(self.rows)
         nbrs = [set(n) for n in self.neighbours]
+        links = list(self.links)
         for e, k in choices:
             x, y = self.csp.transfers[e].alternatives[k]
+            links.append((x, y))
             for a, b in ((x, y), (y, x)):
                 lab = self.csp.labels[a].tolist()
                 rows = [self.label_bits[b].get(g, 0) for g in lab]
@@ -301,4 +304,5 @@ class BitIndex:
             nbrs[x].add(y)
             nbrs[y].add(x)
         new.neighbours = tuple(tuple(sorted(n)) for n in nbrs)
+        new.links = tuple(links)
         return new
