@@ -19,7 +19,7 @@ from assemblyzoo.envs.chair.assembly_core import (
     load_problem,
 )
 from assemblyzoo.errors import InvalidActionError
-from assemblyzoo.planners.csp.anytime import LOCAL_METHODS
+from assemblyzoo.planners.csp.anytime import LOCAL_METHODS, STEPS_PER_VARIABLE
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
 TERMS = ("reward_regrasp", "reward_planning", "reward_invalid")
@@ -82,7 +82,7 @@ class _Base:
                 "is_parallelizable": True, "render_fps": 2}
 
     def __init__(self, problem: str = "chair", step_budget: int = 300,
-                 method: str = "min-conflicts", steps_per_variable: int = 25,
+                 method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
                  regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
                  masked_action: str = "raise", invalid_penalty: float = 0.1,
                  render_mode: str | None = None) -> None:

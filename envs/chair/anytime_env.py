@@ -19,7 +19,7 @@ from assemblyzoo.envs.chair.assembly_core import (
 )
 from assemblyzoo.envs.chair.problem import GraspProblem
 from assemblyzoo.errors import InvalidActionError
-from assemblyzoo.planners.csp.anytime import LOCAL_METHODS
+from assemblyzoo.planners.csp.anytime import LOCAL_METHODS, STEPS_PER_VARIABLE
 
 TERMS = ("reward_regrasp", "reward_planning", "reward_invalid")
 
@@ -111,7 +111,7 @@ class ChairAnytimeEnv(gymnasium.Env):
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 2}
 
     def __init__(self, problem: str = "chair", budget: int = 2000,
-                 method: str = "min-conflicts", steps_per_variable: int = 25,
+                 method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
                  regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
                  choice_slots: int = 31, max_steps: int = 128, masked_action: str = "penalty",
                  invalid_penalty: float = 0.1, dict_observation: bool = False,

@@ -30,10 +30,9 @@ from assemblyzoo.envs.chair.problem import (
 from assemblyzoo.planners.csp.anytime import (
     UnsatisfiableError,
     impose_transfers,
-    local_sources,
+    level_count,
 )
 from assemblyzoo.planners.csp.backtracking import solve_groups
-from assemblyzoo.planners.csp.min_conflicts import neighbourhood
 from assemblyzoo.planners.csp.model import (
     BitIndex,
     SearchStats,
@@ -289,16 +288,9 @@ class AnytimeCore:
         return regrasp_count(self.problem.csp, self.plan)
 
     def _levels(self, combo: tuple[TransferChoice, ...]) -> int:
-        """How many h = 0, 1, ... grow the neighbourhood (impose_transfers' ``grew``)."""
-        csp = self.problem.csp
-        idx = self.index.with_transfers(combo)
-        sources = local_sources(csp, self.plan, combo)
-        prev, h = neighbourhood(idx, sources, 0), 1
-        while True:
-            nb = neighbourhood(idx, sources, h)
-            if nb == prev:
-                return h
-            prev, h = nb, h + 1
+        """How many h = 0, 1, ... impose_transfers tries for ``combo`` (its ``grew``)."""
+        return level_count(self.problem.csp, self.plan, combo, method=self.method,
+                           index=self.index)
 
     def _new_epoch(self) -> None:
         """Alg. 1 lines 4-6 for the current plan: kept set, prioritised order (same draws)."""

@@ -17,8 +17,9 @@ A :data:`TransferChoice` ``(transfer index, alternative index)`` names one trans
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -271,6 +272,13 @@ class BitIndex:
         self.neighbours = tuple(tuple(sorted(n)) for n in nbrs)
         self.links: tuple[tuple[int, int], ...] = ()  # imposed transfer constraints (x, x')
         self._label_bits: list[dict[int, int]] | None = None
+        self._memo: dict[str, Any] = {}  # per-CSP derived data, shared with the copies
+
+    def memo(self, key: str, build: Callable[[CSP], Any]) -> Any:
+        """``build(csp)``, computed once per CSP and shared with :meth:`with_transfers` copies."""
+        if key not in self._memo:
+            self._memo[key] = build(self.csp)
+        return self._memo[key]
 
     @property
     def label_bits(self) -> list[dict[int, int]]:
@@ -285,10 +293,19 @@ class BitIndex:
             self._label_bits = out
         return self._label_bits
 
+    def _transfer_rows(self, a: int, b: int) -> list[int]:
+        """Rows of t(a, b): for each value of a, the values of b with its grasp label."""
+        cache = self._memo.setdefault("transfer_rows", {})
+        if (a, b) not in cache:
+            bits = self.label_bits[b]
+            cache[(a, b)] = [bits.get(g, 0) for g in self.csp.labels[a].tolist()]
+        return cache[(a, b)]
+
     def with_transfers(self, choices: Sequence[TransferChoice]) -> BitIndex:
         """A copy with the transfer constraints ``choices`` as extra rows (AND on shared pairs)."""
         new = object.__new__(BitIndex)
         new.csp, new.unary, new._label_bits = self.csp, self.unary, self.label_bits
+        new._memo = self._memo
         new.rows = dict(self.rows)
         nbrs = [set(n) for n in self.neighbours]
         links = list(self.links)
@@ -296,8 +313,7 @@ class BitIndex:
             x, y = self.csp.transfers[e].alternatives[k]
             links.append((x, y))
             for a, b in ((x, y), (y, x)):
-                lab = self.csp.labels[a].tolist()
-                rows = [self.label_bits[b].get(g, 0) for g in lab]
+                rows = self._transfer_rows(a, b)
                 if (a, b) in new.rows:
                     rows = [r & s for r, s in zip(new.rows[(a, b)], rows, strict=True)]
                 new.rows[(a, b)] = rows
