@@ -1,5 +1,7 @@
 """Seed A Alg. 1, the public impose step, the naive CSP and the CP-SAT oracle."""
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -8,6 +10,7 @@ from hypothesis import strategies as st
 from assemblyzoo.planners.csp.anytime import (
     UnsatisfiableError,
     anytime_regrasp,
+    fallback_combinations,
     impose_transfers,
 )
 from assemblyzoo.planners.csp.backtracking import solve_groups
@@ -144,3 +147,23 @@ def test_satisfied_transfers__any_alternative_removes_the_regrasp():
                    groups=[0, 0, 1], transfers=[Transfer("s", ((0, 2), (1, 2)))])
     assert satisfied_transfers(csp, [0, 0, 0]) == ((0, 1),)
     assert regrasp_count(csp, [0, 0, 0]) == 0
+
+
+@pytest.mark.parametrize("kept", [[], [(0, 0)], [(0, 0), (1, 1)], [(1, 0), (3, 2), (2, 0)],
+                                  [(0, 0), (1, 0), (2, 0), (3, 1)]])
+def test_alg1_fallback_phases__partition_every_combination_by_overlap(kept):
+    tr = [Transfer("a", ((0, 1),)), Transfer("b", ((0, 2), (1, 2))), Transfer("c", ((2, 3),)),
+          Transfer("d", ((1, 3), (0, 3), (2, 3))), Transfer("e", ((0, 1),))]
+    csp = make_csp([2] * 4, [], transfers=tr)
+    n = len(kept) + 1
+    every = {frozenset(zip(sub, ks, strict=True))
+             for sub in itertools.combinations(range(len(tr)), n)
+             for ks in itertools.product(*(range(len(tr[e].alternatives)) for e in sub))}
+    order = [3, 1, 4, 0, 2]
+    phases = [list(fallback_combinations(csp, kept, order, j)) for j in range(len(kept) + 1)]
+    flat = [frozenset(c) for phase in phases for c in phase]
+    assert len(flat) == len(set(flat)) and set(flat) == every
+    assert {frozenset(c) for c in phases[0]} == {frozenset((*kept, c)) for c in csp.choices()
+                                                 if c[0] not in {e for e, _ in kept}}
+    for j, phase in enumerate(phases):  # phase j drops exactly j kept constraints
+        assert all(len(set(kept) - set(c)) == j for c in phase)

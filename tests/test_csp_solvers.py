@@ -8,9 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assemblyzoo.planners.csp.backtracking import backtracking_search, solve_groups
-from assemblyzoo.planners.csp.min_conflicts import min_conflicts, neighbourhood
+from assemblyzoo.planners.csp.min_conflicts import (
+    arc_consistent_values,
+    min_conflicts,
+    neighbourhood,
+)
 from assemblyzoo.planners.csp.model import (
     BitIndex,
+    Transfer,
     make_csp,
     pack_rows,
     unpack_rows,
@@ -143,3 +148,58 @@ def test_solve_groups__solves_each_operation_alone():
         assert violated_constraints(csp, res.assignment) == []
     else:
         assert res.status == "unsat"
+
+
+def _chain_csp():
+    """Four single-robot operations in a row, each value a grasp label (0..2), the transfers
+    t(0, 1), t(1, 2), t(2, 3) imposed; variable 3 collides with a fixed obstacle variable 4
+    under labels 0 and 1."""
+    blocked = np.array([[False], [False], [True]])  # (d_3 = 3, d_4 = 1)
+    transfers = [Transfer(f"t{i}", ((i, i + 1),)) for i in range(3)]
+    return make_csp([3, 3, 3, 3, 1], [(3, 4, blocked)], transfers=transfers,
+                    groups=[0, 1, 2, 3, 3])
+
+
+def test_min_conflicts__a_transfer_chain_moves_to_one_free_label_in_one_move():
+    csp = _chain_csp()
+    idx = BitIndex(csp).with_transfers([(0, 0), (1, 0), (2, 0)])
+    seed = np.array([0, 0, 0, 0, 0])  # every transfer kept, the obstacle collides
+    res = min_conflicts(idx, seed, rng=np.random.default_rng(0), max_steps=4,
+                        variables=[0, 1, 2, 3])
+    # One-variable moves would need to break and repair transfers along the chain; the
+    # chain move gives all four label 2 at once (one step per member).
+    assert res.solved and res.assignment.tolist() == [2, 2, 2, 2, 0]
+    assert res.stats.steps == 4
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=60, deadline=None)
+def test_min_conflicts__arc_consistency_never_rejects_a_solvable_neighbourhood(seed):
+    rng = np.random.default_rng(seed)
+    csp = random_sequential_csp(rng, n_ops=3, robots=2, domain=3, density=0.5)
+    imposed = csp.choices()[:2]
+    idx = BitIndex(csp).with_transfers(imposed)
+    plan = rng.integers(0, 3, csp.n_vars)
+    free = sorted(rng.choice(csp.n_vars, size=3, replace=False).tolist())
+    full = backtracking_search(csp, rng=rng, index=idx)
+    if full.solved and rng.random() < 0.7:  # mostly a solvable neighbourhood: scramble a plan
+        plan = full.assignment.copy()
+        plan[free] = rng.integers(0, 3, len(free))
+    solutions = []
+    for values in itertools.product(*(range(csp.domain_sizes[v]) for v in free)):
+        trial = plan.copy()
+        trial[free] = values
+        if violated_constraints(csp, trial, imposed) == []:
+            solutions.append(trial)
+    res = min_conflicts(idx, plan, rng=np.random.default_rng(seed), max_steps=20_000,
+                        variables=free)
+    if solutions:
+        assert res.status != "unsat"  # neither the frozen check nor AC may reject it
+    else:
+        assert not res.solved
+    if res.solved:
+        assert any(np.array_equal(res.assignment, s) for s in solutions)
+    kept = arc_consistent_values(idx, plan, free)
+    assert (kept is None) <= (not solutions)
+    for s in solutions:  # AC-3 keeps every value that some solution uses
+        assert all(kept[v][s[v]] for v in free)

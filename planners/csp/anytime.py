@@ -162,8 +162,8 @@ class AnytimeReport:
     stats: SearchStats
 
 
-def _combinations(csp: CSP, kept: Sequence[TransferChoice], order: Sequence[int], j: int
-                  ) -> Iterator[tuple[TransferChoice, ...]]:
+def fallback_combinations(csp: CSP, kept: Sequence[TransferChoice], order: Sequence[int],
+                          j: int) -> Iterator[tuple[TransferChoice, ...]]:
     """The (|kept| + 1)-combinations on distinct transfers that drop exactly j kept ones, lazily.
 
     j = 0 are the prioritised combinations (kept + one); j = 1, ..., |kept| partition every
@@ -236,7 +236,8 @@ def anytime_regrasp(csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
             h = 0
             while found is None:
                 any_grew = False
-                combos = iter(prioritised) if j == 0 else _combinations(csp, kept, order, j)
+                combos = (iter(prioritised) if j == 0
+                          else fallback_combinations(csp, kept, order, j))
                 for combo in combos:
                     left = budget - total.work
                     if left <= 0 or (stop is not None and stop()):

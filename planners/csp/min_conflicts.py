@@ -9,7 +9,13 @@ DECISION (a compound move; seed A's min-conflicts is silent on it): free variabl
 imposed transfer constraints form a chain (one part held with one grasp across operations,
 seed A Fig. 6) and move together to one grasp label. One-variable moves along such a chain
 would each break as many transfer constraints as they repair, a plateau that stalled the
-search on Grid-2x2. The steps run compiled (:mod:`.min_conflicts_kernel`).
+search on Grid-2x2.
+
+DECISION (pruning): before its first step, min-conflicts makes the free variables' domains arc
+consistent (AC-3, Russell & Norvig ch. 6) with the frozen ones fixed at the seed. A wiped-out
+domain proves the neighbourhood cannot be repaired (status "unsat", no steps spent); otherwise
+values without support are never tried. The steps and AC-3 run compiled
+(:mod:`.min_conflicts_kernel`).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from assemblyzoo.planners.csp.min_conflicts_kernel import (
     SOLVED,
     UNSAT,
     DenseCSP,
+    arc_consistency,
     dense_csp,
     min_conflicts_steps,
 )
@@ -77,6 +84,51 @@ def _chains(index: BitIndex, free: set[int]) -> dict[int, tuple[int, ...]]:
     return {v: tuple(g) for g in groups.values() if len(g) > 1 for v in g}
 
 
+def _link_lists(index: BitIndex, dense: DenseCSP) -> tuple[NDArray[np.int64], ...]:
+    """The imposed transfer constraints as kernel lists: partners, packed-row offsets, reverse."""
+    partners: list[list[int]] = [[] for _ in range(index.csp.n_vars)]
+    for x, y in index.links:
+        partners[x].append(y)
+        partners[y].append(x)
+    lk_ptr = np.concatenate([[0], np.cumsum([len(p) for p in partners])]).astype(np.int64)
+    lk = np.array([u for p in partners for u in p], dtype=np.int64)
+    entry = {(v, u): k for v, p in enumerate(partners)
+             for k, u in enumerate(p, start=int(lk_ptr[v]))}
+    order = sorted(entry, key=entry.get)
+    lk_off = np.array([dense.link_off[vu] for vu in order], dtype=np.int64)
+    lk_rev = np.array([entry[(u, v)] for (v, u) in order], dtype=np.int64)
+    return lk_ptr, lk, lk_off, lk_rev
+
+
+def _arc_consistency(index: BitIndex, dense: DenseCSP, assign: NDArray[np.int64],
+                     free_mask: NDArray[np.bool_], lk_ptr: NDArray[np.int64],
+                     lk: NDArray[np.int64], lk_off: NDArray[np.int64],
+                     lk_rev: NDArray[np.int64]) -> tuple[bool, NDArray[np.uint8], int]:
+    mask = dense.unary.copy()
+    ok, checks = arc_consistency(dense.unary_words.copy(), mask, assign, free_mask, dense.dsz,
+                                 dense.voff, dense.words, dense.woff, dense.nb_ptr, dense.nb,
+                                 dense.ptab_off, dense.ptab, dense.rev, lk_ptr, lk, lk_off,
+                                 lk_rev, dense.ltab)
+    return bool(ok), mask, int(checks)
+
+
+def arc_consistent_values(index: BitIndex, assign: NDArray[np.int64], variables: Sequence[int]
+                          ) -> list[NDArray[np.bool_]] | None:
+    """Per variable, the values left by AC-3 over ``variables`` (the rest fixed at ``assign``).
+
+    None when a domain empties (no assignment of ``variables`` fits the fixed ones). Frozen
+    variables keep their unary masks. The pruning min-conflicts starts from (module DECISION).
+    """
+    dense: DenseCSP = index.memo("dense", dense_csp)
+    free_mask = np.zeros(index.csp.n_vars, dtype=np.bool_)
+    free_mask[list(variables)] = True
+    ok, mask, _ = _arc_consistency(index, dense, np.asarray(assign, dtype=np.int64), free_mask,
+                                   *_link_lists(index, dense))
+    if not ok:
+        return None
+    return [mask[dense.voff[v]:dense.voff[v + 1]].astype(bool) for v in range(index.csp.n_vars)]
+
+
 def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random.Generator,
                   max_steps: int, variables: Sequence[int] | None = None) -> SearchResult:
     """Repair ``initial`` by min-conflicts within ``variables`` (others are frozen).
@@ -118,19 +170,19 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
         chain_of[list(chain)] = c
     chain_ptr = np.concatenate([[0], np.cumsum([len(c) for c in members])]).astype(np.int64)
     chain_members = np.array([v for c in members for v in c], dtype=np.int64)
-    partners: list[list[int]] = [[] for _ in range(csp.n_vars)]
-    for x, y in index.links:
-        partners[x].append(y)
-        partners[y].append(x)
-    lk_ptr = np.concatenate([[0], np.cumsum([len(p) for p in partners])]).astype(np.int64)
-    lk = np.array([u for p in partners for u in p], dtype=np.int64)
+    lk_ptr, lk, lk_off, lk_rev = _link_lists(index, dense)
+    ok, mask, checks = _arc_consistency(index, dense, assign, free_mask, lk_ptr, lk, lk_off,
+                                        lk_rev)
+    stats.checks += checks
+    if not ok:  # no assignment of the free variables fits the frozen ones
+        return SearchResult("unsat", None, stats)
     longest = max((len(c) for c in members), default=1)
     block = 4 * (longest + 2) + 4 * min(max_steps, 4096)
     while True:
         draws = rng.random(block)
         status, steps, checks, _ = min_conflicts_steps(
             assign, free_mask, watch, chain_of, chain_ptr, chain_members, lk_ptr, lk,
-            max_steps, stats.steps, draws, dense.dsz, dense.voff, dense.unary, dense.labels,
+            max_steps, stats.steps, draws, dense.dsz, dense.voff, mask, dense.labels,
             dense.n_labels, dense.nb_ptr, dense.nb, dense.tab_off, dense.tab)
         stats.steps = int(steps)
         stats.checks += int(checks)
