@@ -247,10 +247,11 @@ class AnytimeCore:
     Each plan (an "epoch") has ``kept`` (satisfied transfers) and ``priority``: the transfer
     constraints on unsatisfied transfers in Alg. 1's prioritised order (§IV-B). Imposing
     choice c runs ``impose_transfers(kept + c, h=tries[c])``; c is available while its
-    neighbourhood still grows at that h (``levels[c]`` sizes). The RNG stream is Alg. 1's:
+    neighbourhood still grows at that h (``levels[c]`` sizes, the step-limit doublings past
+    the whole component included: ``level_count``). The RNG stream is Alg. 1's:
     the same draws at the same points, so following ``priority`` level by level reproduces
     :func:`~assemblyzoo.planners.csp.anytime.anytime_regrasp` until Alg. 1 would fall back
-    to every other n-combination (outside this action space).
+    to the other n-combinations (its phases j >= 1, outside this action space).
     """
 
     problem: GraspProblem

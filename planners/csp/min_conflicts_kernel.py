@@ -131,6 +131,20 @@ def _revise(v, u, rows, off, dom, dsz, words, woff):
 
 
 @numba.njit(cache=True, nogil=True)
+def _prune_by_frozen(v, lo, hi, nbrs, rev, offs, rows, dom, assign, free, words, woff):
+    """Keep in v's domain only the values allowed with each frozen neighbour's value."""
+    checks = 0
+    for k in range(lo, hi):
+        u = nbrs[k]
+        if not free[u]:
+            checks += 1
+            base = offs[rev[k]] + assign[u] * words[v]
+            for i in range(words[v]):
+                dom[woff[v] + i] &= rows[base + i]
+    return checks
+
+
+@numba.njit(cache=True, nogil=True)
 def arc_consistency(dom, mask, assign, free, dsz, voff, words, woff, nb_ptr, nb, ptab_off, ptab,
                     rev, lk_ptr, lk, lk_off, lk_rev, ltab):
     """AC-3 over the free variables, the frozen ones fixed at ``assign``; returns (ok, checks).
@@ -143,20 +157,10 @@ def arc_consistency(dom, mask, assign, free, dsz, voff, words, woff, nb_ptr, nb,
     for v in range(n):  # the frozen boundary prunes first (seed A §IV-B: frozen at the seed)
         if not free[v]:
             continue
-        for k in range(nb_ptr[v], nb_ptr[v + 1]):
-            u = nb[k]
-            if not free[u]:
-                checks += 1
-                base = ptab_off[rev[k]] + assign[u] * words[v]
-                for i in range(words[v]):
-                    dom[woff[v] + i] &= ptab[base + i]
-        for k in range(lk_ptr[v], lk_ptr[v + 1]):
-            u = lk[k]
-            if not free[u]:
-                checks += 1
-                base = lk_off[lk_rev[k]] + assign[u] * words[v]
-                for i in range(words[v]):
-                    dom[woff[v] + i] &= ltab[base + i]
+        checks += _prune_by_frozen(v, nb_ptr[v], nb_ptr[v + 1], nb, rev, ptab_off, ptab, dom,
+                                   assign, free, words, woff)
+        checks += _prune_by_frozen(v, lk_ptr[v], lk_ptr[v + 1], lk, lk_rev, lk_off, ltab, dom,
+                                   assign, free, words, woff)
     queue = np.empty(n + 1, dtype=np.int64)
     inq = np.zeros(n, dtype=np.bool_)
     head, size = 0, 0
