@@ -100,10 +100,10 @@ def _link_lists(index: BitIndex, dense: DenseCSP) -> tuple[NDArray[np.int64], ..
     return lk_ptr, lk, lk_off, lk_rev
 
 
-def _arc_consistency(index: BitIndex, dense: DenseCSP, assign: NDArray[np.int64],
-                     free_mask: NDArray[np.bool_], lk_ptr: NDArray[np.int64],
-                     lk: NDArray[np.int64], lk_off: NDArray[np.int64],
+def _arc_consistency(dense: DenseCSP, assign: NDArray[np.int64], free_mask: NDArray[np.bool_],
+                     lk_ptr: NDArray[np.int64], lk: NDArray[np.int64], lk_off: NDArray[np.int64],
                      lk_rev: NDArray[np.int64]) -> tuple[bool, NDArray[np.uint8], int]:
+    """AC-3 kernel call: (consistent, per-value mask of the surviving values, checks)."""
     mask = dense.unary.copy()
     ok, checks = arc_consistency(dense.unary_words.copy(), mask, assign, free_mask, dense.dsz,
                                  dense.voff, dense.words, dense.woff, dense.nb_ptr, dense.nb,
@@ -122,7 +122,7 @@ def arc_consistent_values(index: BitIndex, assign: NDArray[np.int64], variables:
     dense: DenseCSP = index.memo("dense", dense_csp)
     free_mask = np.zeros(index.csp.n_vars, dtype=np.bool_)
     free_mask[list(variables)] = True
-    ok, mask, _ = _arc_consistency(index, dense, np.asarray(assign, dtype=np.int64), free_mask,
+    ok, mask, _ = _arc_consistency(dense, np.asarray(assign, dtype=np.int64), free_mask,
                                    *_link_lists(index, dense))
     if not ok:
         return None
@@ -137,9 +137,10 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
     conflicting constraints (ties broken uniformly; the unary mask is hard); a variable on a
     chain of imposed transfer constraints moves with its chain (module DECISION: one grasp
     label for every member, chosen by summed conflicts with the variables outside the chain,
-    one step per member). Status "solved" when no constraint is violated, "unsat" when a violation
-    lies between frozen variables only (no repair inside the neighbourhood can fix it),
-    "budget" after ``max_steps`` steps.
+    one step per member), over domains made arc consistent first. Status "solved" when no
+    constraint is violated; "unsat" when a violation lies between frozen variables only or
+    AC-3 empties a free domain (no repair inside the neighbourhood can fix it); "budget"
+    after ``max_steps`` steps.
     """
     csp = index.csp
     assign = np.asarray(initial, dtype=np.int64).copy()
@@ -171,8 +172,7 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
     chain_ptr = np.concatenate([[0], np.cumsum([len(c) for c in members])]).astype(np.int64)
     chain_members = np.array([v for c in members for v in c], dtype=np.int64)
     lk_ptr, lk, lk_off, lk_rev = _link_lists(index, dense)
-    ok, mask, checks = _arc_consistency(index, dense, assign, free_mask, lk_ptr, lk, lk_off,
-                                        lk_rev)
+    ok, mask, checks = _arc_consistency(dense, assign, free_mask, lk_ptr, lk, lk_off, lk_rev)
     stats.checks += checks
     if not ok:  # no assignment of the free variables fits the frozen ones
         return SearchResult("unsat", None, stats)
