@@ -15,11 +15,12 @@ from assemblyzoo.envs.actions import check_action
 from assemblyzoo.envs.chair.assembly_core import (
     REGRASP,
     AssemblyCore,
+    check_options,
     cost_terms,
     load_problem,
 )
 from assemblyzoo.errors import InvalidActionError
-from assemblyzoo.planners.csp.anytime import LOCAL_METHODS, STEPS_PER_VARIABLE
+from assemblyzoo.planners.csp.anytime import STEPS_PER_VARIABLE
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
 TERMS = ("reward_regrasp", "reward_planning", "reward_invalid")
@@ -86,17 +87,10 @@ class _Base:
                  regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
                  masked_action: str = "raise", invalid_penalty: float = 0.1,
                  render_mode: str | None = None) -> None:
-        if method not in LOCAL_METHODS:
-            raise ValueError(f"method must be one of {LOCAL_METHODS}, got {method!r}")
-        if masked_action not in ("raise", "penalty"):
-            raise ValueError(f"masked_action must be 'raise' or 'penalty', got {masked_action!r}")
-        if render_mode not in (None, "ansi", "rgb_array"):
-            raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
-                             f"got {render_mode!r}")
+        check_options(method, masked_action, render_mode, regrasp_cost, planning_cost,
+                      invalid_penalty)
         if step_budget < 1 or steps_per_variable < 1:
             raise ValueError("step_budget and steps_per_variable must be >= 1")
-        if not (regrasp_cost >= 0 and planning_cost >= 0 and invalid_penalty >= 0):
-            raise ValueError("regrasp_cost, planning_cost and invalid_penalty must be >= 0")
         self.problem_name, self.step_budget, self.method = problem, int(step_budget), method
         self.steps_per_variable = int(steps_per_variable)
         self.regrasp_cost, self.planning_cost = float(regrasp_cost), float(planning_cost)

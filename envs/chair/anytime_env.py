@@ -13,13 +13,14 @@ from assemblyzoo.envs.actions import check_action
 from assemblyzoo.envs.chair.assembly_core import (
     STOP,
     AnytimeCore,
+    check_options,
     cost_terms,
     holder_robots,
     load_problem,
 )
 from assemblyzoo.envs.chair.problem import GraspProblem
 from assemblyzoo.errors import InvalidActionError
-from assemblyzoo.planners.csp.anytime import LOCAL_METHODS, STEPS_PER_VARIABLE
+from assemblyzoo.planners.csp.anytime import STEPS_PER_VARIABLE
 
 TERMS = ("reward_regrasp", "reward_planning", "reward_invalid")
 
@@ -116,17 +117,10 @@ class ChairAnytimeEnv(gymnasium.Env):
                  choice_slots: int = 31, max_steps: int = 128, masked_action: str = "penalty",
                  invalid_penalty: float = 0.1, dict_observation: bool = False,
                  render_mode: str | None = None) -> None:
-        if method not in LOCAL_METHODS:
-            raise ValueError(f"method must be one of {LOCAL_METHODS}, got {method!r}")
-        if masked_action not in ("raise", "penalty"):
-            raise ValueError(f"masked_action must be 'raise' or 'penalty', got {masked_action!r}")
-        if render_mode not in (None, "ansi", "rgb_array"):
-            raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
-                             f"got {render_mode!r}")
+        check_options(method, masked_action, render_mode, regrasp_cost, planning_cost,
+                      invalid_penalty)
         if budget < 1 or max_steps < 1 or steps_per_variable < 1:
             raise ValueError("budget, max_steps and steps_per_variable must be >= 1")
-        if not (regrasp_cost >= 0 and planning_cost >= 0 and invalid_penalty >= 0):
-            raise ValueError("regrasp_cost, planning_cost and invalid_penalty must be >= 0")
         self.problem_name, self.budget, self.method = problem, int(budget), method
         self.steps_per_variable = int(steps_per_variable)
         self.regrasp_cost, self.planning_cost = float(regrasp_cost), float(planning_cost)

@@ -28,6 +28,7 @@ from assemblyzoo.envs.chair.problem import (
     execution_order,
 )
 from assemblyzoo.planners.csp.anytime import (
+    LOCAL_METHODS,
     UnsatisfiableError,
     impose_transfers,
     level_count,
@@ -55,6 +56,20 @@ def load_problem(name: str) -> GraspProblem:
 
         return scaling_problem(name)
     raise ValueError(f"problem must be 'chair', 'stairs-N' or 'grid-N', got {name!r}")
+
+
+def check_options(method: str, masked_action: str, render_mode: str | None,
+                  regrasp_cost: float, planning_cost: float, invalid_penalty: float) -> None:
+    """The constructor checks both chair environments share (a ValueError naming the option)."""
+    if method not in LOCAL_METHODS:
+        raise ValueError(f"method must be one of {LOCAL_METHODS}, got {method!r}")
+    if masked_action not in ("raise", "penalty"):
+        raise ValueError(f"masked_action must be 'raise' or 'penalty', got {masked_action!r}")
+    if render_mode not in (None, "ansi", "rgb_array"):
+        raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
+                         f"got {render_mode!r}")
+    if not (regrasp_cost >= 0 and planning_cost >= 0 and invalid_penalty >= 0):
+        raise ValueError("regrasp_cost, planning_cost and invalid_penalty must be >= 0")
 
 
 def cost_terms(regrasps: int, work: int, invalid: int, regrasp_cost: float,
