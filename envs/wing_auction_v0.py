@@ -13,6 +13,7 @@ from pettingzoo.utils import wrappers
 
 from assemblyzoo.envs.actions import check_action
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
+from assemblyzoo.errors import InvalidActionError
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
@@ -31,18 +32,34 @@ DOC = """
     ``Discrete(32)``: the heuristic id (DESIGN §3: lexicographic in [b1, b2, b3, b4]).
 
     ## Observation Space
-    ``Dict(observation=Box(0, 1000, (23,), float32), action_mask=Box(0, 1, (32,), int8))``;
+    ``Dict(observation=Box(0, 1000, (OBS_SIZE,), float32), action_mask=Box(0, 1, (32,),
+    int8))`` with ``OBS_SIZE = 23 + 8 + 32 * 39`` (``envs/wing/auction_core.py``);
     observation = [is the next bidder, own makespan (h), current tool one-hot (4), own local
     layer sizes per tool / tasks (4), mean reach overlap per own layer / robots (4), robots
     blocking its last failed bid / robots, fraction of tasks left, the seven characteristic
-    variables of Table 5.3, scaled], clipped to the box. Every heuristic is valid in every
-    round (mask of ones).
+    variables of Table 5.3, scaled; then, for the next bidder only (zeros for the others and
+    with ``observe_outcomes=False``), its decision: rounds done / tasks, its situation
+    (``spia_decisions.SITUATION_FEATURES``: makespan behind the longest, remaining work it
+    reaches and that only it reaches, the largest exclusive backlog, work and tasks left),
+    and for each heuristic id 0..31 one block of 39: whether the id represents its outcome,
+    the outcome's ``spia_decisions.OUTCOME_FEATURES`` (buy / wait / jump, tool change, makespan
+    gain, the task's overlap, service, exclusivity and tool, the layer's work and crowding,
+    the makespans and load bound left, the distance to the nearest other robot) and those
+    minus their minimum over the decision's outcomes], clipped to the box.
+    ``action_mask``: for the bidder, one id per distinct outcome of its decision (the lowest
+    id of each class: most heuristics agree on most rounds, ``rollout.distinct_outcomes``);
+    all ones for the others and with ``observe_outcomes=False``. Every id stays a legal
+    action: a masked id has its class representative's outcome.
 
     ## Rewards
     Shared: ``efficiency`` = eq. 5.3 efficiency of the finished schedule, on the last step;
     with ``dense_weight`` > 0 also ``makespan`` = -dense_weight * (growth of the longest robot
     schedule in this step, h). ``info[agent]["reward_<term>"]`` holds the terms; they add up to
-    the step's reward exactly.
+    the step's reward exactly. With ``shaping_weight`` > 0 also ``shaping`` = Ng et al.'s
+    potential-based term, -shaping_weight * (change of the makespan, h, that heuristic
+    ``shaping_base`` reaches when it finishes the auction from the state): it telescopes to
+    the weight times what the episode gains over that heuristic, so it leaves the optimal
+    policy unchanged and credits each decision (one base completion per step).
 
     ## Starting State
     A case drawn with the env's RNG on ``reset(seed)`` (its failure-instance seed is one draw).
@@ -53,7 +70,14 @@ DOC = """
 
     ## Arguments
     ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``dense_weight`` (float >= 0),
-    ``max_rounds`` (int), ``render_mode`` (None | "ansi" | "rgb_array"). An action outside
+    ``max_rounds`` (int), ``shaping_weight`` (float >= 0), ``shaping_base`` (id, default 5),
+    ``observe_outcomes`` (bool, default True: the per-heuristic outcome
+    blocks and the distinct-outcome mask; False keeps only the first 23 entries non-zero and
+    is about 9x faster per step), ``case_seeds`` (None: a fresh case per episode; a sequence
+    of failure-instance seeds: each episode draws one of them, for training on a fixed set of
+    cases), ``masked_action`` ("equivalent": a masked id plays its class's outcome, so every
+    id is legal and a constant id reproduces ``spia``; "raise": ``InvalidActionError``),
+    ``render_mode`` (None | "ansi" | "rgb_array"). An action outside
     ``Discrete(32)``, of a non-integer type, NaN or None (for a live agent) raises
     ``ValueError``.
 
@@ -62,6 +86,9 @@ DOC = """
     * v0, revised with seed B fidelity (issue 13; kept as v0 since nothing was released and
       the open issues name it): initialisation steps before the bidding rounds (free first
       layer), no wasted jumps, the cell's default tool layout (``geometry.TOOL_LAYOUTS``).
+    * v0, revised with per-decision selection (issue 14): the bidder's decision in the
+      observation (situation and per-heuristic outcome blocks), the distinct-outcome mask,
+      ``observe_outcomes``, ``case_seeds``, ``masked_action`` and the shaping term.
 """
 
 
@@ -74,7 +101,10 @@ class _Base:
                 "is_parallelizable": True, "render_fps": 2}
 
     def __init__(self, profile: str = "ch5-1", coa: int = 1, dense_weight: float = 0.0,
-                 max_rounds: int = 2000, render_mode: str | None = None) -> None:
+                 max_rounds: int = 2000, render_mode: str | None = None,
+                 observe_outcomes: bool = True, case_seeds: Any = None,
+                 masked_action: str = "equivalent", shaping_weight: float = 0.0,
+                 shaping_base: int = 5) -> None:
         if profile not in ("ch5-1", "ch5-2"):
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
         if render_mode not in (None, "ansi", "rgb_array"):
@@ -84,6 +114,17 @@ class _Base:
             raise ValueError("dense_weight must be >= 0 and max_rounds >= 1")
         self.profile, self.coa, self.dense_weight = profile, coa, float(dense_weight)
         self.max_rounds, self.render_mode = max_rounds, render_mode
+        self.observe_outcomes = bool(observe_outcomes)
+        if masked_action not in ("equivalent", "raise"):
+            raise ValueError(f"masked_action must be 'equivalent' or 'raise', "
+                             f"got {masked_action!r}")
+        self.masked_action = masked_action
+        if not shaping_weight >= 0 or not 0 <= int(shaping_base) < N_HEURISTICS:
+            raise ValueError("shaping_weight must be >= 0 and shaping_base a heuristic id")
+        self.shaping = (float(shaping_weight), int(shaping_base))
+        self.case_seeds = None if case_seeds is None else tuple(int(v) for v in case_seeds)
+        if self.case_seeds is not None and not self.case_seeds:
+            raise ValueError("case_seeds must be None or a non-empty sequence of seeds")
         self.possible_agents = list(AGENTS)
         self._obs_space = gymnasium.spaces.Dict({
             "observation": gymnasium.spaces.Box(0.0, OBS_HIGH, (OBS_SIZE,), np.float32),
@@ -108,13 +149,24 @@ class _Base:
     def _new_core(self, seed: int | None) -> None:
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-        self.core = AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight)
+        self.core = AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight,
+                                    self.case_seeds, self.observe_outcomes, self.shaping)
 
     def _obs(self, agent: str) -> dict[str, np.ndarray]:
         k = AGENTS.index(agent)
-        return {"observation": self._c.observation(k), "action_mask": self._c.action_mask()}
+        return {"observation": self._c.observation(k), "action_mask": self._c.action_mask(k)}
+
+    def _zero_terms(self) -> dict[str, float]:
+        terms = {"reward_efficiency": 0.0, "reward_makespan": 0.0}
+        if self.shaping[0] > 0:
+            terms["reward_shaping"] = 0.0
+        return terms
 
     def _terms(self, heuristic_id: int) -> dict[str, float]:
+        if self.masked_action == "raise" and not self._c.action_mask()[heuristic_id]:
+            reps = np.flatnonzero(self._c.action_mask()).tolist()
+            raise InvalidActionError(f"action {heuristic_id} is masked: this decision's "
+                                     f"distinct outcomes are those of heuristics {reps}")
         terms = self._c.step(heuristic_id)
         return {f"reward_{k}": float(v) for k, v in terms.items()}
 
@@ -143,8 +195,7 @@ class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
         self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
         self.terminations = dict.fromkeys(self.agents, False)
         self.truncations = dict.fromkeys(self.agents, False)
-        self.infos = {a: {"reward_efficiency": 0.0, "reward_makespan": 0.0}
-                      for a in self.agents}
+        self.infos = {a: self._zero_terms() for a in self.agents}
         if self._c.done:  # a case without leftovers: nothing to bid for
             self.terminations = dict.fromkeys(self.agents, True)
             self.agent_selection = self.agents[0]
@@ -186,7 +237,7 @@ class raw_parallel_env(_Base, ParallelEnv):  # noqa: N801
         self._new_core(seed)
         self.agents = [] if self._c.done else list(self.possible_agents)
         return ({a: self._obs(a) for a in self.agents},
-                {a: {"reward_efficiency": 0.0, "reward_makespan": 0.0} for a in self.agents})
+                {a: self._zero_terms() for a in self.agents})
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         missing = [a for a in self.agents if a not in actions]

@@ -39,103 +39,17 @@ from assemblyzoo.planners.scheduling.rollout import (
     distinct_outcomes,
 )
 from assemblyzoo.planners.scheduling.spia import SpiaAuction, SpiaProblem, SpiaResult, result_of
-from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT
+from assemblyzoo.planners.scheduling.spia_decisions import (
+    FEATURES,
+    MODEL_FEATURES,
+    H,
+    decision_features,
+    outcome_features,
+)
 from assemblyzoo.policies.learned import export_trees
 
 FORMAT = "assemblyzoo-per-decision-policy"
 VERSION = 1
-N_TOOLS = 4
-H = 3600.0  # s per hour: times enter the features in hours
-
-FEATURES: tuple[str, ...] = (
-    "initialising", "actor_makespan_minus_mean_h", "max_makespan_minus_actor_h",
-    "actor_reach_work_h", "actor_exclusive_work_h", "max_exclusive_backlog_h",
-    "remaining_work_h", "remaining_tasks_share",
-    "bought", "waited", "jumped", "tool_change_added", "actor_makespan_gain_h",
-    "task_overlap", "task_service_h", "task_exclusive", "task_on_own_tool",
-    "layer_work_after_h", "layer_overlap_after", "actor_layers_after",
-    "new_max_makespan_h", "new_makespan_spread_h", "bound_after_h", "mean_load_after_h",
-    "same_layer_robots_after", "layer_work_others_reach_h", "task_nearest_other_ft",
-)
-#: the model sees each outcome's features and their difference to the decision's mean
-MODEL_FEATURES: tuple[str, ...] = FEATURES + tuple(f"{f}_vs_mean" for f in FEATURES)
-
-
-def _robot_work(a: SpiaAuction) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(R,) remaining work each robot reaches, and remaining work only it reaches (s)."""
-    p = a.problem
-    rem = a.remaining
-    able = p.ability[:, rem]
-    t = p.service_time[rem]
-    exclusive = able & (able.sum(axis=0) == 1)
-    return able.astype(float) @ t, exclusive.astype(float) @ t
-
-
-def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
-                     ) -> NDArray[np.float64]:
-    """(len(FEATURES),) the actor's situation before the decision and what ``after`` did."""
-    p = before.problem
-    ms = np.array([r.makespan for r in before.robots])
-    others = np.delete(ms, actor)
-    reach, excl = _robot_work(before)
-    r0, r1 = before.robots[actor], after.robots[actor]
-    bought = np.flatnonzero(before.remaining & ~after.remaining)
-    task = int(bought[0]) if len(bought) else -1
-    ms1 = np.array([r.makespan for r in after.robots])
-    _, excl1 = _robot_work(after)
-    left1 = float(p.service_time[after.remaining].sum())
-    layer = after.local_layer(actor, r1.layer) if r1.layer >= 0 else np.empty(0, np.int64)
-    overlap = p.overlap
-    n = max(1, len(p.service_time))
-    same = sum(1 for k, r in enumerate(after.robots) if k != actor and r.layer == r1.layer)
-    others_reach = p.ability[np.arange(p.n_robots) != actor][:, layer].any(axis=0) \
-        if len(layer) else np.zeros(0, bool)
-    return np.array([
-        float(bool(before.uninitialised)),
-        (ms[actor] - others.mean()) / H if len(others) else 0.0,
-        (ms.max() - ms[actor]) / H,
-        reach[actor] / H, excl[actor] / H, float((excl + ms).max() - ms[actor]) / H,
-        float(p.service_time[before.remaining].sum()) / H, float(before.remaining.sum()) / n,
-        float(task >= 0),
-        float(r1.kind.count(WAIT) > r0.kind.count(WAIT)),
-        float(r1.jumps > r0.jumps),
-        float(r1.kind.count(TOOL_CHANGE) - r0.kind.count(TOOL_CHANGE)),
-        (r1.makespan - r0.makespan) / H,
-        float(overlap[task]) if task >= 0 else 0.0,
-        float(p.service_time[task]) / H if task >= 0 else 0.0,
-        float(task >= 0 and overlap[task] == 1),
-        float(task >= 0 and int(p.tool[task]) == r0.tool),
-        float(p.service_time[layer].sum()) / H,
-        float(overlap[layer].mean()) if len(layer) else 0.0,
-        float(len(after.local_tools(actor))),
-        float(ms1.max()) / H, float(ms1.max() - ms1.min()) / H,
-        float((ms1 + excl1).max()) / H, (float(ms1.sum()) + left1) / (len(ms1) * H),
-        float(same), float(p.service_time[layer][others_reach].sum()) / H,
-        _nearest_other(before, actor, task),
-    ])
-
-
-def _nearest_other(a: SpiaAuction, actor: int, task: int) -> float:
-    """ft from ``task`` to the nearest other robot's last task (30 ft when none)."""
-    if task < 0:
-        return 0.0
-    p, best = a.problem, 30.0
-    for k, r in enumerate(a.robots):
-        if k == actor:
-            continue
-        last = next((t for kind, t in zip(reversed(r.kind), reversed(r.task), strict=True)
-                     if kind == TASK), -1)
-        if last >= 0:
-            best = min(best, float(np.hypot(p.x[task] - p.x[last], p.y[task] - p.y[last])))
-    return best
-
-
-def decision_features(rows: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(k, len(MODEL_FEATURES)): a decision's k outcome rows beside their difference to the
-    decision's mean row (what tells the outcomes apart)."""
-    rows = np.atleast_2d(rows)
-    return np.hstack([rows, rows - rows.mean(axis=0, keepdims=True)])
-
 
 @dataclass(slots=True)
 class DecisionRows:

@@ -20,7 +20,8 @@ FIGURES = ("efficiency.png", "gantt.png", "allocation.png", "cell.png", "selecto
 @pytest.fixture(scope="module")
 def job(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "main"
-    args = MainJobArgs(cases=20, seed=3, out=str(out), workers=1, folds=2)
+    args = MainJobArgs(cases=20, seed=3, out=str(out), workers=1, folds=2,
+                       per_decision_rl_steps=256, per_decision_optimum_limit=2.0)
     return args, run_main_job(args)
 
 
@@ -122,13 +123,17 @@ def test_main_job__fidelity_tables_of_both_profiles_beside_the_thesis(job) -> No
 
 def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
     args, result = job
-    pd_ = result["per_decision"]
-    assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 16
-    m = pd_["methods"]
-    assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
-    assert m["vbs"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
-    assert [c["iteration"] for c in pd_["learning_curve"]] == [1, 2, 3]
+    stage = result["per_decision"]
+    assert list(stage["profiles"]) == [args.profile, "ch5-2"]
+    for pd_ in stage["profiles"].values():
+        assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 16
+        m = pd_["methods"]
+        assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
+        assert m["vbs"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
+        assert m["learned_rl"] is not None and pd_["optimum"]["cases"] == 4
+        assert [c["iteration"] for c in pd_["learning_curve"]] == [1, 2, 3]
     out = Path(args.out)
-    for name in ("per_decision_gantt.png", "per_decision_curve.png"):
+    for name in ("per_decision_gantt.png", "per_decision_curve_ch5-1.png",
+                 "per_decision_curve_ch5-2.png"):
         assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG"
     assert "## Per-decision selection" in (out / "report.md").read_text()

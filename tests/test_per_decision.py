@@ -99,12 +99,13 @@ def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heur
 
     out = tmp_path / "pd.json"
     assert main(["bench", "per-decision", "--cases", "8", "--train-cases", "4",
-                 "--dagger-iterations", "1", "--json", str(out), "--quiet"]) == 0
+                 "--dagger-iterations", "1", "--rl-steps", "256", "--json", str(out),
+                 "--quiet"]) == 0
     r = json.loads(out.read_text())
-    for k in ("baseline", "sbs", "vbs", "rollout", "learned_il"):
+    for k in ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl"):
         assert set(r["methods"][k]) == {"efficiency_mean", "efficiency_std",
                                         "ms_per_case_median"}
-    assert r["methods"]["learned_rl"] is None and r["optimum"] is None
+    assert r["optimum"] is None and r["training"]["rl"]["warm_start"]
     assert r["closed_gap_vs_vbs"]["sbs"] == 0 and r["closed_gap_vs_vbs"]["vbs"] == 1
     assert r["methods"]["rollout"]["efficiency_mean"] >= r["methods"]["sbs"]["efficiency_mean"]
     assert r["training"]["rows"] > 0

@@ -15,6 +15,7 @@ from stable_baselines3.common.vec_env import VecCheckNan, VecEnv, VecMonitor  # 
 
 from assemblyzoo.envs import wing_auction_v0  # noqa: E402
 from assemblyzoo.envs.registration import PETTINGZOO_ENVS  # noqa: E402
+from assemblyzoo.envs.wing.auction_core import OBS_SIZE  # noqa: E402
 from assemblyzoo.training.pz_vec import PettingZooVecEnv  # noqa: E402
 from assemblyzoo.training.rl import RLArgs, pettingzoo_name, train  # noqa: E402
 
@@ -44,14 +45,14 @@ def _play(venv, steps: int, seed: int = 0):
 def test_adapter__vecenv_contract_on_wing_auction():
     venv = PettingZooVecEnv(wing_auction_v0.parallel_env(), seed=3)
     assert isinstance(venv, VecEnv) and venv.num_envs == 4
-    assert venv.observation_space.shape == (23,) and venv.action_space.n == 32
+    assert venv.observation_space.shape == (OBS_SIZE,) and venv.action_space.n == 32
     assert venv.seed(5) == [5, 6, 7, 8]
     obs = venv.reset()
-    assert obs.shape == (4, 23) and obs.dtype == np.float32
+    assert obs.shape == (4, OBS_SIZE) and obs.dtype == np.float32
     assert all(venv.observation_space.contains(o) for o in obs)
     assert is_masking_supported(venv) and is_masking_supported(VecMonitor(venv))
     masks = get_action_masks(venv)
-    assert masks.shape == (4, 32) and masks.dtype == bool and masks.all()
+    assert masks.shape == (4, 32) and masks.dtype == bool and masks.any(axis=1).all()
     np.testing.assert_array_equal(masks, venv.action_masks())
     assert venv.get_attr("render_mode") == [None] * 4 and venv.has_attr("possible_agents")
     assert venv.env_is_wrapped(VecMonitor) == [False] * 4
@@ -68,7 +69,7 @@ def test_adapter__vecenv_contract_on_wing_auction():
         ref_obs, ref_rew, _, _, _ = ref.step({a: int(k) for a, k in zip(ref.possible_agents,
                                                                         actions, strict=True)})
         obs, rew, dones, infos = checked.step(actions)
-        assert obs.shape == (4, 23) and rew.shape == (4,) and dones.shape == (4,)
+        assert obs.shape == (4, OBS_SIZE) and rew.shape == (4,) and dones.shape == (4,)
         assert len(infos) == 4 and rew.dtype == np.float32 and dones.dtype == bool
         np.testing.assert_allclose(rew, [ref_rew[a] for a in ref.possible_agents], rtol=1e-6)
         if dones.any():

@@ -80,3 +80,33 @@ def test_bench_selection__generates_its_dataset_when_none_is_given(monkeypatch, 
     assert calls == [("ch5-2", 100, 3)]
     assert r["profile"] == "ch5-2" and r["cases"] == 100 and r["seed"] == 3
     assert r["thesis"]["test"]["sbs"] == 73.94
+
+
+def test_evaluate__a_train_selector_policy_file_on_wing_heuristic(dataset, tmp_path: Path,
+                                                                    capsys) -> None:
+    """``evaluate --env assemblyzoo/WingHeuristic-v0 --policy PATH`` plays the heuristic the
+    saved selector picks from each case's characteristic variables."""
+    import gymnasium
+
+    import assemblyzoo.envs  # noqa: F401
+    from assemblyzoo.envs.wing.features import characteristic_variables
+
+    out = tmp_path / "policy.json"
+    assert main(["train", "selector", "--data", str(dataset), "--method", "forest", "--out",
+                 str(out)]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", "--env", "assemblyzoo/WingHeuristic-v0", "--policy", str(out),
+                 "--episodes", "3", "--seed", "4", "--json", "-"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    selector, env = load_policy(out), gymnasium.make("assemblyzoo/WingHeuristic-v0")
+    direct = []
+    for ep in range(3):
+        env.reset(seed=4 + ep)
+        case = env.unwrapped.case
+        k = int(selector.select(characteristic_variables(case)[None, :])[0])
+        direct.append(env.step(k)[1])
+    assert result["mean_return"] == pytest.approx(float(np.mean(direct)))
+    with pytest.raises(ValueError, match="WingHeuristic-v0 only"):
+        from assemblyzoo.training.env_policies import make_policy
+
+        make_policy(str(out))(object(), None)

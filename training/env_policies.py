@@ -65,9 +65,80 @@ def make_policy(name: str, seed: int = 0, profile: str = "ch5-1") -> Policy:
 
         return alg1
     if name.endswith(".json"):
-        return per_decision_file(name)
-    raise ValueError(f"unknown policy {name!r}: use fixed:K, sbs, random, alg1 or a "
-                     f"per-decision policy file (.json)")
+        return policy_file(name)
+    if name.endswith(".zip"):
+        return sb3_file(name)
+    raise ValueError(f"unknown policy {name!r}: use fixed:K, sbs, random, alg1, a policy "
+                     f"file (.json: `train selector` or `train per-decision`) or an SB3 "
+                     f"model (.zip: `train rl`)")
+
+
+def policy_file(path: str) -> Policy:
+    """A JSON policy file, by its ``format``: a selector (``train selector``) on
+    WingHeuristic-v0, or a per-decision policy (``train per-decision``) on wing_auction_v0."""
+    import json
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise ValueError(f"policy file {path} does not exist")
+    try:
+        fmt = json.loads(Path(path).read_text()).get("format")
+    except (json.JSONDecodeError, AttributeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"policy file {path} is not a JSON object ({exc})") from None
+    if fmt == "assemblyzoo-selector-policy":
+        return selector_file(path)
+    return per_decision_file(path)
+
+
+def selector_file(path: str) -> Policy:
+    """A selector policy file on WingHeuristic-v0: the heuristic it selects from the case's
+    seven characteristic variables (Table 5.3), as ``train selector`` fitted it."""
+    from assemblyzoo.envs.wing.features import characteristic_variables
+    from assemblyzoo.policies.persistence import load_policy
+
+    selector = load_policy(path)
+
+    def select(env: Any, obs: Any) -> int:
+        case = getattr(env, "case", None)
+        if case is None or not hasattr(case, "problem") or hasattr(env, "core"):
+            raise ValueError("a selector policy file drives assemblyzoo/WingHeuristic-v0 only")
+        return int(selector.select(characteristic_variables(case)[None, :])[0])
+
+    return select
+
+
+def sb3_file(path: str) -> Policy:
+    """An SB3 / sb3-contrib model zip (``train rl``, or the per-decision MaskablePPO of
+    ``bench per-decision``): its greedy action on the observation, masked when the env
+    gives a mask."""
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise ValueError(f"model file {path} does not exist")
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import DQN, PPO
+
+    model = None
+    for cls in (MaskablePPO, PPO, DQN):
+        try:
+            model = cls.load(path, device="cpu")
+            break
+        except (KeyError, ValueError, TypeError, AttributeError, RuntimeError):
+            continue
+    if model is None:
+        raise ValueError(f"{path} is not an SB3 model this version can load")
+    masked = isinstance(model, MaskablePPO)
+
+    def act(env: Any, obs: Any) -> int:
+        x = obs["observation"] if isinstance(obs, dict) else obs
+        kw = {}
+        mask = _mask(obs, env)
+        if masked and mask is not None:
+            kw["action_masks"] = mask
+        action, _ = model.predict(np.asarray(x), deterministic=True, **kw)
+        return int(action)
+
+    return act
 
 
 def per_decision_file(path: str) -> Policy:

@@ -79,6 +79,12 @@ class MainJobArgs:
     """tqdm bars"""
     bench_sources: tuple[str, ...] = ()
     """benchmark JSON files or folders to show in the report (default: ``out``'s parent)"""
+    per_decision_rl_steps: int = 40_000
+    """MaskablePPO timesteps of the per-decision stage, per profile"""
+    per_decision_optimum_cases: int = 5
+    """held-out cases of the per-decision stage also solved by CP-SAT, per profile"""
+    per_decision_optimum_limit: float = 10.0
+    """CP-SAT seconds per case there"""
 
     def identity(self) -> dict[str, Any]:
         """What the results depend on (a resumed run must match it)."""
@@ -145,8 +151,10 @@ def fidelity_stage(args: MainJobArgs, out: Path, frame: pd.DataFrame) -> dict[st
 
 
 def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | None:
-    """Stage 4: per-decision selection (issue 14) on seed B's wing: a fifth of the cases held
-    out, the rest trained on; its Gantt chart and learning curve go to ``figures``."""
+    """Stage 4: per-decision selection (issue 14) on seed B's wing, for both failure profiles:
+    a fifth of the cases held out, the rest trained on, the CP-SAT optimum on the first
+    ``per_decision_optimum_cases`` held-out cases; the Gantt chart of the job's profile's
+    first held-out case and the learning curves go to ``figures``."""
     from assemblyzoo.training.experiments.per_decision_bench import (
         PerDecisionArgs,
         run_benchmark,
@@ -156,26 +164,38 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
     if args.cell != "mock":
         return None
     held = max(2, args.cases // 5)
-    result = run_benchmark(PerDecisionArgs(args.profile, held, args.seed, args.cases - held,
-                                           curve=True))
-    ex = result.pop("_example")
-    case = ex["case"]
+    profiles: dict[str, Any] = {}
+    example: dict[str, Any] = {}
+    for profile in sorted({args.profile, "ch5-1", "ch5-2"}, key=lambda p: p != args.profile):
+        result = run_benchmark(PerDecisionArgs(
+            profile, held, args.seed, args.cases - held, curve=True,
+            optimum_cases=min(args.per_decision_optimum_cases, held),
+            optimum_limit=args.per_decision_optimum_limit,
+            rl_steps=args.per_decision_rl_steps))
+        ex = result.pop("_example")
+        example = example or ex
+        result.pop("efficiency_per_case", None)
+        profiles[profile] = result
+        fig.learning_curve(result["learning_curve"], result["methods"],
+                           figures / f"per_decision_curve_{profile}.png")
+    case = example["case"]
     from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3, plan_for
 
+    first = profiles[args.profile]
     panels = []
-    for key, label in (("sbs", f"SBS (id {result['sbs_heuristic']})"),
-                       ("vbs", f"VBS (id {ex['vbs_heuristic']})"), ("rollout", "rollout"),
-                       ("learned_il", "learned (DAgger)")):
-        r = ex[key]
+    for key, label in (("sbs", f"SBS (id {first['sbs_heuristic']})"),
+                       ("vbs", f"VBS (id {example['vbs_heuristic']})"), ("rollout", "rollout"),
+                       ("learned_il", "learned (DAgger)"), ("learned_rl", "learned (PPO)"),
+                       ("optimum", "CP-SAT")):
+        r = example.get(key)
+        if r is None:
+            continue
         panels.append((f"{label}: efficiency "
                        f"{100 * efficiency_eq_5_3(case, r.makespan, r.tool_changes):.1f} %, "
                        f"{int(r.tool_changes.sum())} tool changes", r.timelines))
     fig.gantt(plan_for(case.coa, case.tool_layout).cell, panels, case.problem.tool,
               case.problem.t0, figures / "per_decision_gantt.png")
-    fig.learning_curve(result["learning_curve"], result["methods"],
-                       figures / "per_decision_curve.png")
-    result.pop("efficiency_per_case", None)
-    return result
+    return {"profiles": profiles, "gantt_profile": args.profile}
 
 
 def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:

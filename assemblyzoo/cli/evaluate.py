@@ -11,7 +11,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", required=True,
                         help="a Gymnasium id (assemblyzoo/WingHeuristic-v0) or a PettingZoo "
                              "module (wing_auction_v0)")
-    parser.add_argument("--policy", default="sbs", help="fixed:K | sbs | random | alg1")
+    parser.add_argument("--policy", default="sbs",
+                        help="fixed:K | sbs | random | alg1 | a policy file PATH.json (train "
+                             "selector on WingHeuristic-v0, train per-decision on "
+                             "wing_auction_v0) | an SB3 model PATH.zip (default %(default)s)")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     add_json_option(parser)

@@ -35,7 +35,23 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         "`bench per-decision` out (default %(default)s)")
     q.add_argument("--seed", type=int, default=0, help="dataset seed (default %(default)s)")
     q.add_argument("--iterations", type=int, default=3, help="DAgger iterations")
-    q.add_argument("--out", required=True, help="the policy file to write (JSON)")
+    q.add_argument("--out", required=True,
+                   help="the policy file to write (JSON); finished parts wait in OUT.parts/")
+    q.add_argument("--workers", type=int, default=1,
+                   help="local processes, or CPUs of a fresh local Ray cluster (default 1)")
+    q.add_argument("--backend", default="local", choices=["local", "ray"],
+                   help="where the expert labels are computed (default %(default)s)")
+    q.add_argument("--address", default=None,
+                   help="Ray cluster address (e.g. auto); default: start a local one")
+    q.add_argument("--chunk", type=int, default=10,
+                   help="cases per task and per part file (default %(default)s)")
+    q.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run from the finished parts in OUT.parts/")
+    q.add_argument("--rl-out", default=None, metavar="PATH.zip",
+                   help="also train MaskablePPO on wing_auction_v0, warm-started by cloning "
+                        "the DAgger policy, on the same cases, and save it there (SB3 zip)")
+    q.add_argument("--rl-steps", type=int, default=40_000,
+                   help="MaskablePPO timesteps with --rl-out (default %(default)s)")
     q.add_argument("--json", metavar="PATH|-", default=None, help="write a training summary")
     from assemblyzoo.training.rl import add_parser as add_rl_parser
 
@@ -82,34 +98,73 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _train_per_decision(args: argparse.Namespace) -> int:
-    import time
+    """``train per-decision`` over ``training.per_decision_train`` (issue 14 item 5)."""
+    import sys
 
-    import numpy as np
+    from tqdm import tqdm
 
-    from assemblyzoo.cli.common import write_json
-    from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3, generate_case
-    from assemblyzoo.planners.scheduling.spia import spia
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy, dagger, spia_process
-    from assemblyzoo.training.datasets.spia_dataset import case_seed
+    from assemblyzoo.cli.common import progress_enabled, write_json
+    from assemblyzoo.training.backends import make_backend
+    from assemblyzoo.training.backends.dataset import parts_folder
+    from assemblyzoo.training.per_decision_train import (
+        PerDecisionTrainArgs,
+        ResumeMismatchError,
+        train_per_decision,
+    )
 
     if args.cases < 1 or args.iterations < 1 or args.first_case < 0:
         raise SystemExit("error: --cases and --iterations must be >= 1, --first-case >= 0")
-    t0 = time.perf_counter()
-    cases = [generate_case(args.profile, case_seed(args.seed, args.first_case + c))
-             for c in range(args.cases)]
-    eff = np.array([[efficiency_eq_5_3(c, r.makespan, r.tool_changes)
-                     for r in (spia(c.problem, k) for k in range(32))] for c in cases])
-    sbs = int(np.argmax(eff.mean(axis=0)))
-    policy, rows, added = dagger(spia_process([c.problem for c in cases], base=sbs),
-                                 range(len(cases)), PerDecisionPolicy(base=sbs),
-                                 args.iterations)
-    policy.save(args.out)
-    summary = {"out": args.out, "profile": args.profile, "cases": args.cases,
-               "first_case": args.first_case, "seed": args.seed, "sbs_heuristic": sbs,
-               "rows": len(rows.y), "rows_per_iteration": added,
-               "seconds": time.perf_counter() - t0}
+    if args.workers < 1 or args.chunk < 1:
+        raise SystemExit(f"error: --workers and --chunk must be >= 1, got {args.workers} and "
+                         f"{args.chunk}")
+    if args.address is not None and args.backend != "ray":
+        raise SystemExit("error: --address needs --backend ray")
+    if args.rl_steps < 0 or (args.rl_out is not None and not args.rl_out.endswith(".zip")):
+        raise SystemExit("error: --rl-steps must be >= 0 and --rl-out a PATH.zip")
+    job = PerDecisionTrainArgs(profile=args.profile, cases=args.cases,
+                               first_case=args.first_case, seed=args.seed,
+                               iterations=args.iterations, chunk=args.chunk)
+    parts = parts_folder(args.out)
+    try:
+        backend = make_backend(args.backend, args.workers, args.address)
+    except ImportError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    try:
+        with tqdm(total=args.cases * (args.iterations + 1), disable=not progress_enabled(args),
+                  desc="per-decision labels", unit="case") as bar:
+            policy, summary = train_per_decision(job, backend, parts, args.resume,
+                                                 bar.update, policy_path=args.out)
+    except ResumeMismatchError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    except KeyboardInterrupt:
+        print(f"interrupted; finished parts are in {parts}/: rerun with --resume to continue",
+              file=sys.stderr)
+        return 130
+    finally:
+        backend.close()
+    for part in summary["recomputed_parts"]:
+        print(f"warning: recomputed part {part}", file=sys.stderr)
+    if args.rl_out is not None:
+        summary["rl"] = _train_rl_per_decision(args, policy, summary["sbs_heuristic"])
     if args.json != "-":
-        print(f"per-decision policy: {args.cases} cases, base (SBS) id {sbs}, {len(rows.y)} "
-              f"rows in {summary['seconds']:.1f} s -> {args.out}")
+        print(f"per-decision policy: {args.cases} cases, base (SBS) id "
+              f"{summary['sbs_heuristic']}, {summary['rows']} rows in "
+              f"{summary['seconds']:.1f} s ({summary['resumed_parts']} parts resumed) -> "
+              f"{args.out}")
     write_json(summary, args.json)
     return 0
+
+
+def _train_rl_per_decision(args: argparse.Namespace, policy: object, sbs: int) -> dict:
+    """MaskablePPO on the same training cases, warm-started from ``policy``; saved to
+    ``--rl-out``."""
+    from assemblyzoo.envs.wing.spia_case import generate_case
+    from assemblyzoo.training.datasets.spia_dataset import case_seed
+    from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs, train
+
+    seeds = [case_seed(args.seed, args.first_case + c) for c in range(args.cases)]
+    model, _, summary = train(PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps,
+                                                seed=args.seed), seeds, policy,
+                              [generate_case(args.profile, s) for s in seeds], base=sbs)
+    model.save(args.rl_out)
+    return {**summary, "out": args.rl_out}

@@ -117,8 +117,15 @@ def distinct_outcomes(auction: SpiaAuction, candidates: Sequence[Heuristic]
     b4 only (Alg. 2 line 7); a bidding round buys or not whatever b2 is (bids are beta_k * w
     with beta_k > 0), what it buys reads b2 only, and a failed bid's wait-or-jump reads b3
     and b4 only. ``brute_force_outcomes`` steps every candidate; tests compare the two."""
+    return outcome_classes(auction, candidates)[0]
+
+
+def outcome_classes(auction: SpiaAuction, candidates: Sequence[Heuristic]
+                    ) -> tuple[list[tuple[SpiaAuction, int]], dict[int, int]]:
+    """``distinct_outcomes`` and, for every candidate heuristic id, the index of its outcome
+    in that list (heuristics of one class share their representative's outcome)."""
     if not candidates:
-        return []
+        return [], {}
     actor = auction.next_bidder()
     first = auction.copy()
     first.step(candidates[0])
@@ -128,17 +135,22 @@ def distinct_outcomes(auction: SpiaAuction, candidates: Sequence[Heuristic]
         cls = lambda h: (h.b2,)  # noqa: E731
     else:
         cls = lambda h: (h.b3, h.b4)  # noqa: E731
-    outcomes: dict[tuple, tuple[SpiaAuction, int]] = {_state_key(first, actor):
-                                                      (first, candidates[0].id)}
-    seen = {cls(candidates[0])}
+    index: dict[tuple, int] = {_state_key(first, actor): 0}
+    outcomes: list[tuple[SpiaAuction, int]] = [(first, candidates[0].id)]
+    class_outcome = {cls(candidates[0]): 0}
+    of: dict[int, int] = {candidates[0].id: 0}
     for h in candidates[1:]:
-        if cls(h) in seen:
-            continue
-        seen.add(cls(h))
-        nxt = auction.copy()
-        nxt.step(h)
-        outcomes.setdefault(_state_key(nxt, actor), (nxt, h.id))
-    return list(outcomes.values())
+        c = cls(h)
+        if c not in class_outcome:
+            nxt = auction.copy()
+            nxt.step(h)
+            key = _state_key(nxt, actor)
+            if key not in index:
+                index[key] = len(outcomes)
+                outcomes.append((nxt, h.id))
+            class_outcome[c] = index[key]
+        of[h.id] = class_outcome[c]
+    return outcomes, of
 
 
 def brute_force_outcomes(auction: SpiaAuction, candidates: Sequence[Heuristic]

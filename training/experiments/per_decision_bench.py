@@ -45,6 +45,9 @@ class PerDecisionArgs:
     """s of CP-SAT per case"""
     curve: bool = False
     """also score the policy on the held-out cases after every DAgger iteration"""
+    rl_steps: int = 100_000
+    """MaskablePPO timesteps on wing_auction_v0 (0: no learned_rl), warm-started from the
+    DAgger policy (``training/per_decision_rl.py``)"""
 
 
 def _efficiency(case: Any, result: Any) -> float:
@@ -91,9 +94,19 @@ def run_benchmark(args: PerDecisionArgs, progress: bool = False) -> dict[str, An
     policy, rows, added = dagger(spia_process([c.problem for c in train], base=sbs),
                                  range(len(train)), policy, args.dagger_iterations, score)
     train_s = time.perf_counter() - t0 - curve_s
+    rl_model, rl_cloned, rl_summary = None, None, None
+    if args.rl_steps > 0:
+        from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs
+        from assemblyzoo.training.per_decision_rl import train as train_rl
+
+        rl_model, rl_cloned, rl_summary = train_rl(
+            PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
+            [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)],
+            policy, train)
 
     eff: dict[str, list[float]] = {k: [] for k in ("baseline", "sbs", "vbs", "rollout",
-                                                    "learned_il", "optimum")}
+                                                    "learned_il", "learned_rl",
+                                                    "learned_rl_warm_start", "optimum")}
     ms: dict[str, list[float]] = {k: [] for k in eff}
     oracle: list[dict[str, float]] = []
     params = RolloutParams(base=sbs)
@@ -120,17 +133,28 @@ def run_benchmark(args: PerDecisionArgs, progress: bool = False) -> dict[str, An
         learned, _ = policy.play(p)
         ms["learned_il"].append(1e3 * (time.perf_counter() - t))
         eff["learned_il"].append(_efficiency(case, learned))
+        results = {"sbs": res, "rollout": ro.result, "learned_il": learned}
+        if rl_model is not None:
+            from assemblyzoo.training.per_decision_rl import play as play_rl
+
+            t = time.perf_counter()
+            results["learned_rl"] = play_rl(rl_model, case)[0]
+            ms["learned_rl"].append(1e3 * (time.perf_counter() - t))
+            eff["learned_rl"].append(_efficiency(case, results["learned_rl"]))
+            if rl_cloned is not None:
+                eff["learned_rl_warm_start"].append(
+                    _efficiency(case, play_rl(rl_cloned, case)[0]))
         if c == 0:
-            example = {"case": case, "sbs": res, "vbs": spia(p, int(np.argmax(all32))),
-                       "vbs_heuristic": int(np.argmax(all32)), "rollout": ro.result,
-                       "learned_il": learned}
+            example = {"case": case, "vbs": spia(p, int(np.argmax(all32))),
+                       "vbs_heuristic": int(np.argmax(all32)), **results}
         if c < args.optimum_cases:
-            oracle.append(_optimum(case, args.optimum_limit, {
-                "sbs": res, "rollout": ro.result, "learned_il": learned}, all32))
+            oracle.append(_optimum(case, args.optimum_limit, results, all32))
             eff["optimum"].append(oracle[-1]["efficiency"])
             ms["optimum"].append(oracle[-1]["ms"])
+            if c == 0:
+                example["optimum"] = oracle[-1]["result"]
     methods: dict[str, Any] = {k: _summary(v, ms[k]) for k, v in eff.items() if v}
-    methods["learned_rl"] = None  # MaskablePPO on wing_auction_v0: not trained yet (issue 14)
+    methods.setdefault("learned_rl", None)  # None: --rl-steps 0
     mean = {k: v["efficiency_mean"] for k, v in methods.items() if v}
     spread = mean["vbs"] - mean["sbs"]
     return {
@@ -140,7 +164,7 @@ def run_benchmark(args: PerDecisionArgs, progress: bool = False) -> dict[str, An
                               for k, v in mean.items()},
         "optimum": _optimum_summary(oracle) if oracle else None,
         "training": {"seconds": train_s, "rows": len(rows.y), "rows_per_iteration": added,
-                     "cases": args.train_cases},
+                     "cases": args.train_cases, "rl": rl_summary},
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
         "learning_curve": curve,
         "efficiency_per_case": {k: [float(x) for x in v] for k, v in eff.items() if v},
@@ -164,7 +188,8 @@ def _optimum(case: Any, limit: float, results: dict[str, Any], all32: list[float
     top = float(opt.makespan.max())
     gaps["optimum"] = 1.0 - bound / top if top > 0 else 0.0
     return {"efficiency": efficiency_eq_5_3(case, opt.makespan, opt.tool_changes),
-            "proven": bool(opt.proven), "ms": dt, "gaps": gaps, "vbs": max(all32)}
+            "proven": bool(opt.proven), "ms": dt, "gaps": gaps, "vbs": max(all32),
+            "result": opt}
 
 
 def _optimum_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -212,12 +237,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="held-out cases also solved by CP-SAT (default %(default)s)")
     parser.add_argument("--optimum-limit", type=float, default=d.optimum_limit,
                         help="CP-SAT seconds per case (default %(default)s)")
+    parser.add_argument("--rl-steps", type=int, default=d.rl_steps,
+                        help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
+                             "learned_rl (default %(default)s)")
     add_json_option(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.rl_steps < 0:
+        raise SystemExit("error: --rl-steps must be >= 0")
     params = PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
-                             args.dagger_iterations, args.optimum_cases, args.optimum_limit)
+                             args.dagger_iterations, args.optimum_cases, args.optimum_limit,
+                             rl_steps=args.rl_steps)
     try:
         result = run_benchmark(params, progress_enabled(args))
     except ValueError as exc:

@@ -223,7 +223,8 @@ def learning_curve(curve: Sequence[dict[str, float]], methods: dict[str, Any],
     if curve:
         ax.plot([c["iteration"] for c in curve], [100 * c["efficiency_mean"] for c in curve],
                 "o-", label="learned (DAgger)")
-    for key, colour in (("sbs", "#7f7f7f"), ("vbs", "#2ca02c"), ("rollout", "#d62728")):
+    for key, colour in (("sbs", "#7f7f7f"), ("vbs", "#2ca02c"), ("rollout", "#d62728"),
+                        ("learned_rl", "#9467bd"), ("optimum", "#000000")):
         m = methods.get(key)
         if m:
             ax.axhline(100 * m["efficiency_mean"], color=colour, ls="--", label=key)

@@ -149,34 +149,52 @@ def fidelity(result: dict[str, Any]) -> Section | None:
 
 
 def per_decision(result: dict[str, Any]) -> Section | None:
-    """Per-decision selection: every method's held-out efficiency with a 95 % interval."""
-    pd_ = result.get("per_decision")
-    if not pd_:
+    """Per-decision selection, both profiles: every method's held-out efficiency with a 95 %
+    interval, the oracle's proven fraction and gaps, training time and samples."""
+    stage = result.get("per_decision")
+    if not stage:
         return None
-    c, rows = pd_["config"], []
-    for k, m in pd_["methods"].items():
-        if m is None:
-            rows.append((k, "not trained", "–", "–", "–"))
-            continue
-        half = 1.959964 * m["efficiency_std"] / max(1, c["cases"] - 1) ** 0.5
-        gap = pd_["closed_gap_vs_vbs"].get(k)
-        rows.append((k, f"{100 * m['efficiency_mean']:.1f}",
-                     f"{100 * (m['efficiency_mean'] - half):.1f}-"
-                     f"{100 * (m['efficiency_mean'] + half):.1f}",
-                     f"{m['ms_per_case_median']:.1f}", "–" if gap is None else f"{100 * gap:.0f}"))
-    tr = pd_["training"]
-    return Section("Per-decision selection", [
-        Table(("method", "mean %", "95 % CI", "ms per case", "closed gap vs VBS %"),
-              tuple(rows), f"{c['cases']} held-out {c['profile']} cases, trained on "
-                           f"{c['train_cases']} others; SBS = id {pd_['sbs_heuristic']} (on the "
-                           f"training cases), base of the rollout and of the learned policy."),
-        f"The learned policy (extra-trees on outcome features, DAgger over "
-        f"{c['dagger_iterations']} iterations on one-step rollout values) trained in "
-        f"{tr['seconds']:.1f} s on {tr['rows']} rows.",
-        Figure("figures/per_decision_curve.png", "Held-out efficiency per DAgger iteration."),
-        Figure("figures/per_decision_gantt.png",
-               "The first held-out case under SBS, VBS, rollout and the learned policy."),
-    ])
+    parts: list[Any] = []
+    for profile, pd_ in stage["profiles"].items():
+        c, rows = pd_["config"], []
+        for k, m in pd_["methods"].items():
+            if m is None:
+                rows.append((k, "not trained", "–", "–", "–"))
+                continue
+            n = c["optimum_cases"] if k == "optimum" else c["cases"]
+            half = 1.959964 * m["efficiency_std"] / max(1, n - 1) ** 0.5
+            gap = pd_["closed_gap_vs_vbs"].get(k)
+            ms = m["ms_per_case_median"]
+            rows.append((k, f"{100 * m['efficiency_mean']:.1f}",
+                         f"{100 * (m['efficiency_mean'] - half):.1f}-"
+                         f"{100 * (m['efficiency_mean'] + half):.1f}",
+                         "–" if ms is None else f"{ms:.1f}",
+                         "–" if gap is None else f"{100 * gap:.0f}"))
+        tr, opt = pd_["training"], pd_.get("optimum")
+        parts.append(Table(
+            ("method", "mean %", "95 % CI", "ms per case", "closed gap vs VBS %"), tuple(rows),
+            f"{profile}: {c['cases']} held-out cases, trained on {c['train_cases']} others; "
+            f"SBS = id {pd_['sbs_heuristic']} (on the training cases), base of the rollout and "
+            f"of the learned policies; the optimum row covers the first {c['optimum_cases']} "
+            f"held-out cases ({c['optimum_limit']:.0f} s of CP-SAT each)."))
+        rl = tr.get("rl") or {}
+        text = (f"{profile}: the DAgger policy (extra-trees on outcome features, "
+                f"{c['dagger_iterations']} iterations on one-step rollout values) trained in "
+                f"{tr['seconds']:.1f} s on {tr['rows']} rows")
+        if rl:
+            text += (f"; MaskablePPO ({rl['steps']} steps, warm-started by cloning it on "
+                     f"{rl.get('bc_samples', 0)} decisions) in {rl['seconds']:.1f} s")
+        if opt:
+            text += (f". CP-SAT proved the optimum on {100 * opt['proven_fraction']:.0f} % of "
+                     f"its cases (mean gap to its bound {100 * opt['gap_mean']:.2f} %); mean "
+                     "gap to that bound: " + ", ".join(
+                         f"{k} {100 * v:.1f} %" for k, v in opt["method_gap_mean"].items()))
+        parts += [text + ".", Figure(f"figures/per_decision_curve_{profile}.png",
+                                     f"{profile}: held-out efficiency per DAgger iteration.")]
+    parts.append(Figure("figures/per_decision_gantt.png",
+                        f"The first held-out {stage['gantt_profile']} case under SBS, VBS, "
+                        "rollout, the learned policies and the CP-SAT schedule."))
+    return Section("Per-decision selection", parts)
 
 
 def table_5_6(result: dict[str, Any]) -> Section:

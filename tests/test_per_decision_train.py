@@ -1,0 +1,156 @@
+"""``training/per_decision_train.py`` (issue 14 item 5): DAgger's per-decision policy with the
+labels on a backend, the same policy as ``dagger`` whatever the workers, and resumable."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3, generate_case
+from assemblyzoo.planners.scheduling.spia import spia
+from assemblyzoo.policies.per_decision import PerDecisionPolicy, dagger, spia_process
+from assemblyzoo.training.backends import LocalBackend
+from assemblyzoo.training.datasets.spia_dataset import case_seed
+from assemblyzoo.training.per_decision_train import (
+    PerDecisionTrainArgs,
+    ResumeMismatchError,
+    train_per_decision,
+)
+
+ARGS = PerDecisionTrainArgs(cases=3, iterations=2, chunk=1)  # 3 parts per stage
+
+
+class _Interrupt(Exception):
+    pass
+
+
+def _stop_after(n: int):
+    """A progress callback that cuts the run short after ``n`` finished chunks."""
+    seen = []
+
+    def progress(cases: int) -> None:
+        seen.append(cases)
+        if len(seen) >= n:
+            raise _Interrupt
+
+    return progress
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """``dagger`` itself on the same cases, base heuristic the SBS of the 32 fixed ones."""
+    cases = [generate_case(ARGS.profile, case_seed(ARGS.seed, ARGS.first_case + c))
+             for c in range(ARGS.cases)]
+    eff = np.array([[efficiency_eq_5_3(c, r.makespan, r.tool_changes)
+                     for r in (spia(c.problem, k) for k in range(32))] for c in cases])
+    sbs = int(np.argmax(eff.mean(axis=0)))
+    policy, _, added = dagger(spia_process([c.problem for c in cases], base=sbs),
+                              range(ARGS.cases), PerDecisionPolicy(base=sbs), ARGS.iterations)
+    return policy.to_dict(), sbs, added
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_train_per_decision__same_policy_as_dagger_on_any_number_of_workers(
+        reference, workers):
+    doc, sbs, added = reference
+    policy, summary = train_per_decision(ARGS, LocalBackend(workers))
+    assert policy.to_dict() == doc
+    assert summary["sbs_heuristic"] == sbs and summary["rows_per_iteration"] == added
+    assert summary["rows"] == sum(added) and summary["out"] is None
+    assert summary["backend"] == {"backend": "local", "workers": workers}
+    assert summary["resumed_parts"] == 0 and summary["recomputed_parts"] == []
+
+
+def test_train_per_decision__resume_after_an_interruption_reuses_parts_same_policy(
+        reference, tmp_path):
+    parts = tmp_path / "pd.json.parts"
+    with pytest.raises(_Interrupt):  # the 3 SBS chunks and 2 of iteration 0 are written
+        train_per_decision(ARGS, out_dir=parts, progress=_stop_after(5))
+    assert json.loads((parts / "manifest.json").read_text())["seed"] == ARGS.seed
+    assert len(list(parts.glob("*.npz"))) == 5 and not (parts / "policy.json").exists()
+    seen: list[int] = []
+    policy, summary = train_per_decision(ARGS, LocalBackend(2), parts, resume=True,
+                                         progress=seen.append)
+    assert summary["resumed_parts"] == 5 and summary["recomputed_parts"] == []
+    assert sum(seen) == ARGS.cases * (ARGS.iterations + 1)  # every case once per stage
+    assert policy.to_dict() == reference[0]
+    assert PerDecisionPolicy.load(parts / "policy.json").to_dict() == reference[0]
+    _, again = train_per_decision(ARGS, out_dir=parts)  # no resume: the parts start afresh
+    assert again["resumed_parts"] == 0 and len(list(parts.glob("*.npz"))) == 9
+
+
+def test_train_per_decision__resume_with_another_seed_refuses_naming_it(tmp_path):
+    parts = tmp_path / "x.parts"
+    with pytest.raises(_Interrupt):
+        train_per_decision(ARGS, out_dir=parts, progress=_stop_after(1))
+    other = PerDecisionTrainArgs(cases=3, iterations=2, chunk=1, seed=1)
+    with pytest.raises(ResumeMismatchError) as err:
+        train_per_decision(other, out_dir=parts, resume=True)
+    assert str(err.value) == (f"resume: --seed is 1 here but 0 in {parts / 'manifest.json'}; "
+                              f"use another --out or drop --resume")
+    assert len(list(parts.glob("*.npz"))) == 1  # nothing was touched
+
+
+def test_train_per_decision__truncated_and_foreign_parts_are_recomputed_and_reported(
+        reference, tmp_path):
+    parts, elsewhere = tmp_path / "a.parts", tmp_path / "b.parts"
+    train_per_decision(ARGS, out_dir=parts)
+    train_per_decision(PerDecisionTrainArgs(cases=1, iterations=1, seed=7), out_dir=elsewhere)
+    cut = parts / "it1-0000201-0000202.npz"
+    cut.write_bytes(cut.read_bytes()[: cut.stat().st_size // 2])
+    for name in ("sbs-0000200-0000201.npz", "sbs-0000200-0000201.npz.sha256"):
+        # a whole part of another run (seed 7), checksum and all, under this run's name
+        shutil.copy(elsewhere / name, parts / name)
+    policy, summary = train_per_decision(ARGS, out_dir=parts, resume=True)
+    bad = sorted(r.split(":")[0] for r in summary["recomputed_parts"])
+    assert bad == ["it1-0000201-0000202.npz", "sbs-0000200-0000201.npz"]
+    assert "truncated" in " ".join(summary["recomputed_parts"])
+    assert "another run" in " ".join(summary["recomputed_parts"])
+    assert summary["resumed_parts"] == 9 - 2
+    assert policy.to_dict() == reference[0]
+    _, clean = train_per_decision(ARGS, out_dir=parts, resume=True)  # rewritten intact
+    assert clean["recomputed_parts"] == [] and clean["resumed_parts"] == 9
+
+
+def _cli(*argv: str) -> int:
+    from assemblyzoo.cli import main
+
+    return main(["train", "per-decision", "--cases", "3", "--iterations", "2", "--chunk", "1",
+                 *argv])
+
+
+def test_train_per_decision_cli__two_workers_write_the_dagger_policy_and_summary(
+        reference, tmp_path, capsys):
+    out, js = tmp_path / "pd.json", tmp_path / "summary.json"
+    assert _cli("--out", str(out), "--workers", "2", "--json", str(js)) == 0
+    assert PerDecisionPolicy.load(out).to_dict() == reference[0]
+    summary = json.loads(js.read_text())
+    assert {"out", "profile", "cases", "first_case", "seed", "sbs_heuristic", "rows",
+            "rows_per_iteration", "seconds", "backend", "resumed_parts",
+            "recomputed_parts"} <= set(summary)
+    assert summary["backend"]["workers"] == 2 and summary["out"] == str(out)
+    assert (tmp_path / "pd.json.parts" / "manifest.json").exists()
+    assert _cli("--out", str(out), "--resume", "--json", str(js)) == 0
+    assert json.loads(js.read_text())["resumed_parts"] == 9
+    with pytest.raises(SystemExit, match=r"^error: resume: --seed is 3 here but 0 in "):
+        _cli("--out", str(out), "--resume", "--seed", "3")
+
+
+@pytest.mark.parametrize("bad, match", [(("--workers", "0"), "--workers"),
+                                        (("--cases", "0"), "--cases"),
+                                        (("--address", "auto"), "--backend ray")])
+def test_train_per_decision_cli__bad_options_are_one_line_errors(tmp_path, bad, match):
+    with pytest.raises(SystemExit, match=f"^error: .*{match}") as err:
+        _cli("--out", str(tmp_path / "p.json"), *bad)
+    assert "\n" not in str(err.value.code)
+
+
+def test_train_per_decision_cli__ray_backend_gives_the_dagger_policy(reference, tmp_path):
+    ray = pytest.importorskip("ray")
+    out = tmp_path / "ray.json"
+    assert _cli("--out", str(out), "--backend", "ray", "--workers", "1") == 0
+    assert not ray.is_initialized()  # the cluster the command started is shut down again
+    assert PerDecisionPolicy.load(out).to_dict() == reference[0]

@@ -1,0 +1,249 @@
+"""The per-decision SPIA policy trained by DAgger on a backend, resumably (issue 14 item 5).
+
+``policies.per_decision.dagger`` on ``spia_process``, base heuristic the SBS (argmax of the mean
+eq. 5.3 efficiency of the 32 fixed heuristics, seed B §5.4.2), but with the efficiencies and each
+iteration's labels computed per chunk of cases on a ``training.backends`` backend (the policy
+travels as its ``to_dict`` document) and put back in case order: the same policy whatever the
+backend, workers or completion order. With ``out_dir`` it resumes like a dataset (DESIGN §8):
+``manifest.json`` first, then each chunk atomically as ``<stage>-LO-HI.npz`` (stage ``sbs`` or
+``itI``; it records its run, stage and roll-in policy) with a ``.sha256`` sidecar.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import io
+import json
+import os
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from assemblyzoo import __version__
+from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3, generate_case
+from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
+from assemblyzoo.planners.scheduling.spia import spia
+from assemblyzoo.policies.per_decision import (
+    MODEL_FEATURES,
+    DecisionRows,
+    PerDecisionPolicy,
+    collect,
+    spia_process,
+)
+from assemblyzoo.training.backends import Backend, LocalBackend
+from assemblyzoo.training.datasets.spia_dataset import case_seed
+
+FORMAT = "assemblyzoo-per-decision-train-parts"
+FORMAT_VERSION = 1
+PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
+MANIFEST = "manifest.json"
+Parts = dict[str, NDArray[Any]]  # one chunk's arrays: cases, and eff or x, y, sizes, case_rows
+
+
+class ResumeMismatchError(ValueError):
+    """``resume=True`` on a folder whose manifest is another run's (names the parameter)."""
+
+
+@dataclass(frozen=True, slots=True)
+class PerDecisionTrainArgs:
+    """What the trained policy depends on (a resumed run must match all of it)."""
+
+    profile: str = "ch5-1"
+    """failure profile set of the cases (seed B Table 5.1: ch5-1, ch5-2)"""
+    cases: int = 200
+    """training cases"""
+    first_case: int = 200
+    """index of the first training case (``bench per-decision`` holds out 0..N-1)"""
+    seed: int = 0
+    """dataset seed: case c is failure instance ``case_seed(seed, first_case + c)``"""
+    iterations: int = 3
+    """DAgger iterations (the first rolls in with the expert)"""
+    chunk: int = 10
+    """cases per task and per part file"""
+
+    def __post_init__(self) -> None:
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile must be one of {PROFILES}, got {self.profile!r}")
+        for name, low in (("cases", 1), ("iterations", 1), ("chunk", 1), ("first_case", 0)):
+            if getattr(self, name) < low:
+                raise ValueError(f"{name} must be >= {low}, got {getattr(self, name)}")
+
+    def identity(self) -> dict[str, Any]:
+        """The manifest: every parameter, the parts format and the package version."""
+        return {"format": FORMAT, "format_version": FORMAT_VERSION,
+                "package_version": __version__, **asdict(self)}
+
+
+def heuristic_efficiencies(task: tuple[str, int, int, int]) -> Parts:
+    """Eq. 5.3 efficiency of every fixed heuristic on cases LO..HI-1: ``eff`` (HI-LO, 32)."""
+    profile, seed, lo, hi = task
+    eff = [[efficiency_eq_5_3(c, r.makespan, r.tool_changes)
+            for r in (spia(c.problem, k) for k in range(N_HEURISTICS))]
+           for c in (generate_case(profile, case_seed(seed, c)) for c in range(lo, hi))]
+    return {"cases": np.arange(lo, hi), "eff": np.array(eff, dtype=np.float64)}
+
+
+def label_chunk(task: tuple[str, int, int, int, int],
+                policy_doc: dict[str, Any] | None = None) -> Parts:
+    """``collect``'s rows of cases LO..HI-1, rolled in by the expert or ``policy_doc``'s policy:
+    ``x`` (n, 54), ``y`` (n,) regret (h), ``sizes`` (decisions,), ``case_rows`` (HI-LO,)."""
+    profile, seed, lo, hi, sbs = task
+    policy = None if policy_doc is None else PerDecisionPolicy.from_dict(policy_doc)
+    chooser = None if policy is None else (  # ``dagger``'s roll-in chooser
+        lambda state, opts, feats: int(np.argmin(policy.predict(feats))))
+    problems = [generate_case(profile, case_seed(seed, c)).problem for c in range(lo, hi)]
+    process, rows = spia_process(problems, base=sbs), DecisionRows()
+    per_case = [collect(process, [i], rows, chooser) for i in range(len(problems))]
+    x = np.vstack(rows.x) if rows.x else np.empty((0, len(MODEL_FEATURES)))
+    return {"cases": np.arange(lo, hi), "x": x, "y": np.asarray(rows.y, dtype=np.float64),
+            "sizes": np.bincount(np.asarray(rows.group, dtype=np.int64)),
+            "case_rows": np.asarray(per_case, dtype=np.int64)}
+
+
+def _flaw(stage: str, arrays: Parts, lo: int, hi: int) -> str | None:
+    """What is wrong with one chunk's arrays (None when they are whole)."""
+    keys = ("cases", "eff") if stage == "sbs" else ("cases", "x", "y", "sizes", "case_rows")
+    if any(k not in arrays for k in keys):
+        return f"missing arrays (needs {', '.join(keys)})"
+    if not np.array_equal(arrays["cases"], np.arange(lo, hi)):
+        return f"holds cases other than {lo}..{hi - 1}"
+    if stage == "sbs":
+        return None if arrays["eff"].shape == (hi - lo, N_HEURISTICS) else "eff of wrong shape"
+    n = len(arrays["y"])
+    ok = arrays["x"].shape == (n, len(MODEL_FEATURES)) and len(arrays["case_rows"]) == hi - lo
+    ok = ok and int(arrays["sizes"].sum()) == n == int(arrays["case_rows"].sum())
+    return None if ok else "rows of inconsistent sizes"
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def _write_part(path: Path, arrays: Parts, meta: dict[str, Any]) -> None:
+    buf, named = io.BytesIO(), dict[str, Any](arrays)  # Any: numpy's stub takes **kw as bool
+    np.savez_compressed(buf, meta=np.array(json.dumps(meta, sort_keys=True)), **named)
+    _atomic_write(path, data := buf.getvalue())
+    _atomic_write(path.with_name(path.name + ".sha256"),
+                  f"{hashlib.sha256(data).hexdigest()}  {path.name}\n".encode())
+
+
+def _read_part(path: Path, meta: dict[str, Any]) -> tuple[Parts | None, str | None]:
+    """(arrays, None) for an intact part of this run, (None, why) for a bad one."""
+    side = path.with_name(path.name + ".sha256")
+    data = path.read_bytes()
+    if not side.exists() or side.read_text().split()[:1] != [hashlib.sha256(data).hexdigest()]:
+        return None, "checksum missing or wrong (truncated or corrupted)"
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        return None, f"unreadable ({exc})"
+    if "meta" not in arrays or json.loads(str(arrays.pop("meta"))) != meta:
+        return None, "belongs to another run, stage or roll-in policy"
+    flaw = _flaw(meta["stage"], arrays, meta["lo"], meta["hi"])
+    return (None, flaw) if flaw else (arrays, None)
+
+
+def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
+    """Check a resumed run's manifest, or clear the folder's parts and write a new one."""
+    path = parts / MANIFEST
+    if resume and path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            old = None  # unreadable: every parameter differs, the first one is named
+        old = old if isinstance(old, dict) else {}
+        names = {f.name: "--" + f.name.replace("_", "-") for f in fields(PerDecisionTrainArgs)}
+        for key in [*identity, *(k for k in old if k not in identity)]:
+            if old.get(key) != identity.get(key):
+                raise ResumeMismatchError(
+                    f"resume: {names.get(key, key.replace('_', ' '))} is {identity.get(key)} "
+                    f"here but {old.get(key)} in {path}; use another --out or drop --resume")
+        return
+    parts.mkdir(parents=True, exist_ok=True)
+    for f in [f for pattern in (MANIFEST, "*.npz", "*.sha256", "*.tmp")
+              for f in parts.glob(pattern)]:
+        f.unlink()
+    _atomic_write(path, (json.dumps(identity, indent=2) + "\n").encode())
+
+
+def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = None,
+                       out_dir: str | Path | None = None, resume: bool = False,
+                       progress: Callable[[int], None] | None = None,
+                       policy_path: str | Path | None = None
+                       ) -> tuple[PerDecisionPolicy, dict[str, Any]]:
+    """The DAgger policy of ``args`` on ``backend`` (default: this process) and a summary.
+
+    ``out_dir`` keeps the manifest and parts; ``resume=True`` refuses another run's manifest
+    (``ResumeMismatchError``), recomputes bad parts (``summary["recomputed_parts"]``). The policy
+    goes to ``policy_path`` (default ``out_dir/policy.json``); ``progress(n)``: n more cases
+    done, of cases * (iterations + 1)."""
+    t0 = time.perf_counter()
+    generate_case(args.profile, case_seed(args.seed, args.first_case))  # forks inherit the plan
+    backend = backend or LocalBackend(1)
+    parts, identity = (None if out_dir is None else Path(out_dir)), args.identity()
+    if parts is not None:
+        _prepare(parts, identity, resume)
+    bounds = [(lo, min(lo + args.chunk, args.first_case + args.cases))
+              for lo in range(args.first_case, args.first_case + args.cases, args.chunk)]
+    reused, recomputed, tick = [0], [], progress or (lambda n: None)
+
+    def stage(name: str, fn: Callable[[Any], Parts], tail: tuple[int, ...],
+              extra: dict[str, Any]) -> list[Parts]:
+        done: dict[int, Parts] = {}
+        meta = {"run": identity, "stage": name, **extra}
+        where = {lo: parts / f"{name}-{lo:07d}-{hi:07d}.npz" for lo, hi in bounds} if parts else {}
+        for lo, hi in bounds:
+            if lo in where and where[lo].exists():
+                arrays, why = _read_part(where[lo], {**meta, "lo": lo, "hi": hi})
+                if arrays is None:
+                    recomputed.append(f"{where[lo].name}: {why}")
+                    continue
+                done[lo], reused[0] = arrays, reused[0] + 1
+                tick(hi - lo)
+        todo = [(lo, hi) for lo, hi in bounds if lo not in done]
+        tasks = [(args.profile, args.seed, lo, hi, *tail) for lo, hi in todo]
+        for i, arrays in backend.imap_unordered(fn, tasks):
+            lo, hi = todo[i]
+            if (flaw := _flaw(name, arrays, lo, hi)) is not None:
+                raise RuntimeError(f"{name} task of cases {lo}..{hi - 1} came back wrong: {flaw}")
+            done[lo] = arrays
+            if where:
+                _write_part(where[lo], arrays, {**meta, "lo": lo, "hi": hi})
+            tick(hi - lo)
+        return [done[lo] for lo, _ in bounds]  # case order, never completion order
+
+    eff = np.vstack([a["eff"] for a in stage("sbs", heuristic_efficiencies, (), {})])
+    sbs = int(np.argmax(eff.mean(axis=0)))
+    policy, xs, ys, added = PerDecisionPolicy(base=sbs), [], [], []
+    for it in range(args.iterations):
+        doc = None if it == 0 else policy.to_dict()
+        digest = doc and hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+        chunks = stage(f"it{it}", functools.partial(label_chunk, policy_doc=doc), (sbs,),
+                       {"sbs": sbs, "policy": digest})
+        xs += [a["x"] for a in chunks]
+        ys += [a["y"] for a in chunks]
+        added.append(int(sum(len(a["y"]) for a in chunks)))
+        policy.fit(np.vstack(xs), np.concatenate(ys))
+    out = Path(policy_path) if policy_path is not None else (
+        parts / "policy.json" if parts is not None else None)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        policy.save(out.with_name(out.name + ".tmp"))
+        os.replace(out.with_name(out.name + ".tmp"), out)
+    summary = {"out": None if out is None else str(out), "profile": args.profile,
+               "cases": args.cases, "first_case": args.first_case, "seed": args.seed,
+               "sbs_heuristic": sbs, "rows": int(sum(added)), "rows_per_iteration": added,
+               "seconds": time.perf_counter() - t0,
+               "backend": getattr(backend, "describe", lambda: {"backend": backend.name})(),
+               "resumed_parts": reused[0], "recomputed_parts": recomputed}
+    return policy, summary
