@@ -120,7 +120,10 @@ class PerDecisionPolicy:
 
     def choose(self, auction: SpiaAuction) -> tuple[SpiaAuction, int]:
         """The auction after the next decision, and the heuristic id played."""
-        outcomes = distinct_outcomes(auction, candidate_order(self.base, self.candidates))
+        key = (self.base, self.candidates)
+        if getattr(self, "_order", (None,))[0] != key:
+            self._order = (key, candidate_order(self.base, self.candidates))
+        outcomes = distinct_outcomes(auction, self._order[1])
         if len(outcomes) == 1:
             return outcomes[0]
         actor = auction.next_bidder()

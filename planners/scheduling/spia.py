@@ -127,6 +127,7 @@ class SpiaAuction:
         self.stats = SpiaStats()
         self._concat: tuple | None = None
         self._conflicting: list[int] = []
+        self._owned = set(range(problem.n_robots))  # robots no other auction shares
         self._tools = sorted({int(t) for t in problem.tool})
         self._overlap = problem.overlap
         #: static local layers before any purchase: (robot, tool) -> task indices
@@ -142,19 +143,28 @@ class SpiaAuction:
 
         The problem, the static layers and every cached array are shared (none is ever
         written); only what a round changes is copied — the remaining mask, the layer counts,
-        the buyer lists, the stats and each robot's item lists (seed B Alg. 2's state)."""
+        the buyer lists and the stats (seed B Alg. 2's state). Robots are copied on write:
+        both auctions share every robot until one of them steps it (``_own``)."""
         new = object.__new__(SpiaAuction)
         new.__dict__.update(self.__dict__)
         new.remaining = self.remaining.copy()
-        new.robots = [_copy.copy(r) for r in self.robots]
-        for r in new.robots:
-            r.kind, r.task, r.dur, r.tried = list(r.kind), list(r.task), list(r.dur), set(r.tried)
+        new.robots = list(self.robots)
+        self._owned, new._owned = set(), set()
         new.buyers = list(self.buyers)
         new.uninitialised = list(self.uninitialised)
         new.stats = replace(self.stats)
         new._count = dict(self._count)
         new._conflicting = list(self._conflicting)
         return new
+
+    def _own(self, j: int) -> _Robot:
+        """Robot j, copied first if another auction may share it (copy-on-write)."""
+        if j not in self._owned:
+            r = _copy.copy(self.robots[j])
+            r.kind, r.task, r.dur, r.tried = list(r.kind), list(r.task), list(r.dur), set(r.tried)
+            self.robots[j] = r
+            self._owned.add(j)
+        return self.robots[j]
 
     # -- queries ----------------------------------------------------------------------------
     @property
@@ -202,7 +212,7 @@ class SpiaAuction:
         buyer's T_c is not initialised, that buyer's initial layer (lines 6-7), else one
         bidding round (lines 9-33). Returns the robot's index."""
         j = self.next_bidder()
-        r = self.robots[j]
+        r = self._own(j)
         if self.uninitialised:
             self.uninitialised.pop(0)
             self._initialise(j, heuristic)
