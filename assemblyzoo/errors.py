@@ -19,3 +19,18 @@ class CellSchemaError(ScenarioError):
 
 class InvalidActionError(AssemblyZooError, ValueError):
     """An environment received an action that is masked out in the current state."""
+
+
+class UsageError(AssemblyZooError, ValueError):
+    """Bad input to a command: an option value, a missing or malformed file, an unknown id,
+    a mismatched resume. ``assemblyzoo.cli.main`` prints ``error: <message>`` (and
+    ``hint: <hint>`` when given) and exits 2, without a traceback (``--debug`` shows it)."""
+
+    def __init__(self, message: str, hint: str | None = None) -> None:
+        self.hint = hint
+        super().__init__(message)
+
+
+class CheckFailed(AssemblyZooError):
+    """A check the user asked for found a problem (``verify``, a benchmark's own consistency
+    check): the CLI prints ``error: <message>`` and exits 1."""
