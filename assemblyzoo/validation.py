@@ -37,3 +37,33 @@ def reject_nonfinite(obj: Any, error: type[CellSchemaError] = CellSchemaError,
     elif isinstance(obj, list):
         for i, v in enumerate(obj):
             reject_nonfinite(v, error, path + [i])
+
+
+#: MJCF elements that pull in other files or native code
+MJCF_FORBIDDEN_ELEMENTS: tuple[str, ...] = ("include", "plugin", "extension")
+
+
+def reject_mjcf_file_references(mjcf: str, where: str) -> None:
+    """Raise :class:`~assemblyzoo.errors.ScenarioError` if the MJCF text ``mjcf`` (from a file
+    a user hands in; ``where`` names it) could read anything beyond itself: an ``<include>``,
+    a plugin, any ``file*`` attribute (mesh, texture, hfield, skin, model files), an
+    asset/mesh/texture folder, or a DTD (entities). Compiling such MJCF would read, and echo
+    into errors, arbitrary files of this machine (DESIGN §8)."""
+    import xml.etree.ElementTree as ET
+
+    from assemblyzoo.errors import ScenarioError
+
+    if "<!DOCTYPE" in mjcf or "<!ENTITY" in mjcf:
+        raise ScenarioError(f"{where}: embedded MJCF must not declare a DTD or entities")
+    try:
+        root = ET.fromstring(mjcf)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{where}: embedded MJCF is not well-formed XML ({exc})") from None
+    for element in root.iter():
+        if element.tag in MJCF_FORBIDDEN_ELEMENTS:
+            raise ScenarioError(f"{where}: embedded MJCF must not contain <{element.tag}>; "
+                                f"only self-contained MJCF is compiled")
+        for attr in element.attrib:
+            if attr.startswith("file") or attr in ("assetdir", "meshdir", "texturedir"):
+                raise ScenarioError(f"{where}: embedded MJCF must not reference files "
+                                    f"(<{element.tag} {attr}=...>)")

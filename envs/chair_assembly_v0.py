@@ -9,9 +9,14 @@ import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import AECEnv, ParallelEnv
-from pettingzoo.utils import wrappers
 
-from assemblyzoo.envs.actions import check_action
+from assemblyzoo.envs.actions import (
+    PZ_RENDER_MODES,
+    StrictOrderEnforcingWrapper,
+    check_action,
+    check_render_mode,
+    ended_error,
+)
 from assemblyzoo.envs.chair.assembly_core import (
     REGRASP,
     AssemblyCore,
@@ -62,35 +67,48 @@ DOC = """
     all-regrasps plan and every search use ``np.random.default_rng(plan_seed)``.
 
     ## Episode End
-    Terminates after the last potential transfer is decided (T steps).
+    Terminates after the last potential transfer is decided (T steps); truncates after
+    ``max_cycles`` steps if that comes first. A step after the end (once every agent took its
+    final ``step(None)`` in the AEC form; once ``agents`` is empty in the parallel form)
+    raises ``EpisodeEndedError``.
 
     ## Arguments
     ``problem`` ("chair" | "stairs-N" | "grid-N"; agents ``youbot_0..R-1`` with R = max(4,
     robots of the largest operation): 5 for Grid-N), ``step_budget`` (work units per search),
     ``method`` ("min-conflicts" | "backtracking"), ``steps_per_variable``, ``regrasp_cost``,
-    ``planning_cost`` (per work unit), ``masked_action`` ("raise": ``InvalidActionError``; or
-    "penalty": costs ``invalid_penalty`` and the robot regrasps), ``invalid_penalty``,
-    ``render_mode`` (None | "ansi" | "rgb_array"). An action outside the space, of a
-    non-integer type, NaN or None (for a live agent) raises ``ValueError``.
+    ``planning_cost`` (per work unit), ``masked_action`` ("penalty", the default, because
+    PettingZoo's samplers (``parallel_seed_test``) and plain RL
+    algorithms ignore masks: costs ``invalid_penalty`` and the robot regrasps; or "raise":
+    ``InvalidActionError``), ``invalid_penalty``, ``max_cycles`` (int, default 10 000:
+    steps, i.e. cycles of this turn-based game, one acting agent each in both forms;
+    PettingZoo's utilities set it), ``render_mode`` (None | "human": prints the text view at
+    every step, ``render()`` returns None | "ansi" | "rgb_array"). An action outside the
+    space, of a non-integer type, NaN or None (for a live agent) raises ``ValueError``.
 
     ## Version History
     * v0: initial version.
+    * v0, revised with the PettingZoo conventions (issue 15; kept as v0 since nothing was
+      released): ``masked_action`` defaults to "penalty" (was "raise"), ``max_cycles``
+      (truncation), the "human" render mode, and a step after the end raises
+      ``EpisodeEndedError``.
 """
 
 
 class _Base:
-    metadata = {"name": "chair_assembly_v0", "render_modes": ["ansi", "rgb_array"],
+    metadata = {"name": "chair_assembly_v0", "render_modes": PZ_RENDER_MODES,
                 "is_parallelizable": True, "render_fps": 2}
 
     def __init__(self, problem: str = "chair", step_budget: int = 300,
                  method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
                  regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
-                 masked_action: str = "raise", invalid_penalty: float = 0.1,
-                 render_mode: str | None = None) -> None:
-        check_options(method, masked_action, render_mode, regrasp_cost, planning_cost,
+                 masked_action: str = "penalty", invalid_penalty: float = 0.1,
+                 render_mode: str | None = None, max_cycles: int = 10_000) -> None:
+        check_options(method, masked_action, None, regrasp_cost, planning_cost,
                       invalid_penalty)
-        if step_budget < 1 or steps_per_variable < 1:
-            raise ValueError("step_budget and steps_per_variable must be >= 1")
+        check_render_mode(render_mode, self.metadata["render_modes"])
+        if step_budget < 1 or steps_per_variable < 1 or max_cycles < 1:
+            raise ValueError("step_budget, steps_per_variable and max_cycles must be >= 1")
+        self.max_cycles, self._cycles = int(max_cycles), 0
         self.problem_name, self.step_budget, self.method = problem, int(step_budget), method
         self.steps_per_variable = int(steps_per_variable)
         self.regrasp_cost, self.planning_cost = float(regrasp_cost), float(planning_cost)
@@ -126,6 +144,7 @@ class _Base:
                                      steps_per_variable=self.steps_per_variable,
                                      n_robots=self.n_robots)
         self._charged = (0, 0)
+        self._cycles = 0
         self._holder = None if self.core.done else self.core.holder()
 
     def _obs(self, agent: str) -> dict[str, np.ndarray]:
@@ -161,12 +180,19 @@ class _Base:
         terms = cost_terms(regrasps - self._charged[0], work - self._charged[1], invalid,
                            self.regrasp_cost, self.planning_cost, self.invalid_penalty)
         self._charged = (regrasps, work)
+        self._cycles += 1
         self._holder = None if self.core.done else self.core.holder()
         reward = terms["reward_regrasp"] + terms["reward_planning"] + terms["reward_invalid"]
         return float(reward), self._info(terms, result)
 
+    def _truncated(self) -> bool:
+        return not self.core.done and self._cycles >= self.max_cycles
+
     def render(self) -> Any:
         if self.render_mode is None or self.core is None:
+            return None
+        if self.render_mode == "human":
+            print(self.core.ansi())
             return None
         if self.render_mode == "ansi":
             return self.core.ansi()
@@ -201,6 +227,8 @@ class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
         return self._obs(agent)
 
     def step(self, action: Any) -> None:
+        if self.core is None or not self.agents:
+            raise ended_error("chair_assembly_v0", self.core is not None)
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -212,10 +240,12 @@ class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
         self.infos = {a: dict(info) for a in self.agents}
         if self.core.done:
             self.terminations = dict.fromkeys(self.agents, True)
+        elif self._truncated():
+            self.truncations = dict.fromkeys(self.agents, True)
         else:
             self.agent_selection = self.possible_agents[self._holder]
         self._accumulate_rewards()
-        if self.render_mode == "ansi":
+        if self.render_mode == "human":
             self.render()
 
 
@@ -232,24 +262,29 @@ class raw_parallel_env(_Base, ParallelEnv):  # noqa: N801
                 {a: self._reset_info() for a in self.agents})
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if self.core is None or not self.agents:
+            raise ended_error("chair_assembly_v0", self.core is not None)
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for agents {missing}")
         checked = {a: check_action(actions[a], self.n_actions) for a in self.agents}
         reward, info = self._play(checked[self.possible_agents[self._holder]])
-        done = self.core.done
+        done, trunc = self.core.done, self._truncated()
         obs = {a: self._obs(a) for a in self.agents}
         out = (obs, dict.fromkeys(self.agents, reward), dict.fromkeys(self.agents, done),
-               dict.fromkeys(self.agents, False), {a: dict(info) for a in self.agents})
-        if done:
+               dict.fromkeys(self.agents, trunc), {a: dict(info) for a in self.agents})
+        if done or trunc:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()
         return out
 
 
 def env(**kwargs: Any) -> AECEnv:
-    """The AEC env with PettingZoo's order-enforcing wrapper. (No AssertOutOfBoundsWrapper:
-    the env itself rejects an out-of-space action with the documented ``ValueError``.)"""
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+    """The AEC env with an order-enforcing wrapper that raises on a step after the end. (No
+    AssertOutOfBoundsWrapper: the env itself rejects an out-of-space action with the
+    documented ``ValueError``.)"""
+    return StrictOrderEnforcingWrapper(raw_env(**kwargs))
 
 
 def parallel_env(**kwargs: Any) -> ParallelEnv:

@@ -9,9 +9,14 @@ import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import AECEnv, ParallelEnv
-from pettingzoo.utils import wrappers
 
-from assemblyzoo.envs.actions import check_action
+from assemblyzoo.envs.actions import (
+    PZ_RENDER_MODES,
+    StrictOrderEnforcingWrapper,
+    check_action,
+    check_render_mode,
+    ended_error,
+)
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
 from assemblyzoo.errors import InvalidActionError
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
@@ -66,20 +71,25 @@ DOC = """
 
     ## Episode End
     Terminates when every leftover task is scheduled (or no robot can bid); truncates after
-    ``max_rounds`` bidding rounds.
+    ``max_rounds`` bidding rounds or ``max_cycles`` steps, whichever comes first. A step after
+    the end (once every agent took its final ``step(None)`` in the AEC form; once ``agents``
+    is empty in the parallel form) raises ``EpisodeEndedError``.
 
     ## Arguments
     ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``dense_weight`` (float >= 0),
-    ``max_rounds`` (int), ``shaping_weight`` (float >= 0), ``shaping_base`` (id, default 5),
-    ``observe_outcomes`` (bool, default True: the per-heuristic outcome
-    blocks and the distinct-outcome mask; False keeps only the first 23 entries non-zero and
-    is about 9x faster per step), ``case_seeds`` (None: a fresh case per episode; a sequence
-    of failure-instance seeds: each episode draws one of them, for training on a fixed set of
-    cases), ``masked_action`` ("equivalent": a masked id plays its class's outcome, so every
-    id is legal and a constant id reproduces ``spia``; "raise": ``InvalidActionError``),
-    ``render_mode`` (None | "ansi" | "rgb_array"). An action outside
-    ``Discrete(32)``, of a non-integer type, NaN or None (for a live agent) raises
-    ``ValueError``.
+    ``max_rounds`` (int, bidding rounds: Alg. 2's count, initialisation steps excluded),
+    ``max_cycles`` (int, default 10 000: steps, i.e. cycles of this turn-based game, one acting
+    agent each in both forms; PettingZoo's utilities set it), ``shaping_weight`` (float >= 0),
+    ``shaping_base`` (id, default 5), ``observe_outcomes`` (bool, default True: the
+    per-heuristic outcome blocks and the distinct-outcome mask; False keeps only the first 23
+    entries non-zero and is about 9x faster per step), ``case_seeds`` (None: a fresh case per
+    episode; a sequence of failure-instance seeds: each episode draws one of them, for training
+    on a fixed set of cases), ``masked_action`` ("equivalent": a masked id plays its class's
+    outcome, so every id is legal and a constant id reproduces ``spia``, and PettingZoo's
+    samplers, which ignore masks, never fail; "raise": ``InvalidActionError``), ``render_mode``
+    (None | "human": prints the text view at every step, ``render()`` returns None | "ansi" |
+    "rgb_array"). An action outside ``Discrete(32)``, of a non-integer type, NaN or None (for a
+    live agent) raises ``ValueError``.
 
     ## Version History
     * v0: initial version.
@@ -89,6 +99,8 @@ DOC = """
     * v0, revised with per-decision selection (issue 14): the bidder's decision in the
       observation (situation and per-heuristic outcome blocks), the distinct-outcome mask,
       ``observe_outcomes``, ``case_seeds``, ``masked_action`` and the shaping term.
+    * v0, revised with the PettingZoo conventions (issue 15): ``max_cycles`` (truncation), the
+      "human" render mode, and a step after the end raises ``EpisodeEndedError``.
 """
 
 
@@ -97,23 +109,23 @@ def _check_action(action: Any) -> int:
 
 
 class _Base:
-    metadata = {"name": "wing_auction_v0", "render_modes": ["ansi", "rgb_array"],
+    metadata = {"name": "wing_auction_v0", "render_modes": PZ_RENDER_MODES,
                 "is_parallelizable": True, "render_fps": 2}
 
     def __init__(self, profile: str = "ch5-1", coa: int = 1, dense_weight: float = 0.0,
                  max_rounds: int = 2000, render_mode: str | None = None,
                  observe_outcomes: bool = True, case_seeds: Any = None,
                  masked_action: str = "equivalent", shaping_weight: float = 0.0,
-                 shaping_base: int = 5) -> None:
+                 shaping_base: int = 5, max_cycles: int = 10_000) -> None:
         if profile not in ("ch5-1", "ch5-2"):
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
-        if render_mode not in (None, "ansi", "rgb_array"):
-            raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
-                             f"got {render_mode!r}")
-        if not dense_weight >= 0 or max_rounds < 1:
-            raise ValueError("dense_weight must be >= 0 and max_rounds >= 1")
+        check_render_mode(render_mode, self.metadata["render_modes"])
+        if not dense_weight >= 0 or max_rounds < 1 or max_cycles < 1:
+            raise ValueError("dense_weight must be >= 0, max_rounds and max_cycles >= 1")
         self.profile, self.coa, self.dense_weight = profile, coa, float(dense_weight)
-        self.max_rounds, self.render_mode = max_rounds, render_mode
+        self.max_rounds, self.max_cycles = max_rounds, int(max_cycles)
+        self.render_mode = render_mode
+        self._cycles = 0  # steps played in this episode
         self.observe_outcomes = bool(observe_outcomes)
         if masked_action not in ("equivalent", "raise"):
             raise ValueError(f"masked_action must be 'equivalent' or 'raise', "
@@ -149,6 +161,7 @@ class _Base:
     def _new_core(self, seed: int | None) -> None:
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
+        self._cycles = 0
         self.core = AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight,
                                     self.case_seeds, self.observe_outcomes, self.shaping)
 
@@ -168,10 +181,18 @@ class _Base:
             raise InvalidActionError(f"action {heuristic_id} is masked: this decision's "
                                      f"distinct outcomes are those of heuristics {reps}")
         terms = self._c.step(heuristic_id)
+        self._cycles += 1
         return {f"reward_{k}": float(v) for k, v in terms.items()}
+
+    def _truncated(self) -> bool:
+        return (self._c.auction.stats.rounds >= self.max_rounds
+                or self._cycles >= self.max_cycles)
 
     def render(self) -> Any:
         if self.render_mode is None or self.core is None:
+            return None
+        if self.render_mode == "human":
+            print(self._c.ansi())
             return None
         if self.render_mode == "ansi":
             return self._c.ansi()
@@ -206,6 +227,8 @@ class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
         return self._obs(agent)
 
     def step(self, action: Any) -> None:
+        if self.core is None or not self.agents:
+            raise ended_error("wing_auction_v0", self.core is not None)
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -218,12 +241,12 @@ class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
         self.infos = {a: dict(terms) for a in self.agents}
         if self._c.done:
             self.terminations = dict.fromkeys(self.agents, True)
-        elif self._c.auction.stats.rounds >= self.max_rounds:
+        elif self._truncated():
             self.truncations = dict.fromkeys(self.agents, True)
         else:
             self.agent_selection = AGENTS[self._c.bidder()]
         self._accumulate_rewards()
-        if self.render_mode == "ansi":
+        if self.render_mode == "human":
             self.render()
 
 
@@ -240,6 +263,8 @@ class raw_parallel_env(_Base, ParallelEnv):  # noqa: N801
                 {a: self._zero_terms() for a in self.agents})
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if self.core is None or not self.agents:
+            raise ended_error("wing_auction_v0", self.core is not None)
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for agents {missing}")
@@ -248,19 +273,22 @@ class raw_parallel_env(_Base, ParallelEnv):  # noqa: N801
         terms = self._terms(checked[bidder])
         reward = sum(terms.values())
         done = self._c.done
-        trunc = not done and self._c.auction.stats.rounds >= self.max_rounds
+        trunc = not done and self._truncated()
         obs = {a: self._obs(a) for a in self.agents}
         out = (obs, dict.fromkeys(self.agents, reward), dict.fromkeys(self.agents, done),
                dict.fromkeys(self.agents, trunc), {a: dict(terms) for a in self.agents})
         if done or trunc:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()
         return out
 
 
 def env(**kwargs: Any) -> AECEnv:
-    """The AEC env with PettingZoo's order-enforcing wrapper. (No AssertOutOfBoundsWrapper:
-    the env itself rejects an out-of-space action with the documented ``ValueError``.)"""
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+    """The AEC env with an order-enforcing wrapper that raises on a step after the end. (No
+    AssertOutOfBoundsWrapper: the env itself rejects an out-of-space action with the
+    documented ``ValueError``.)"""
+    return StrictOrderEnforcingWrapper(raw_env(**kwargs))
 
 
 def parallel_env(**kwargs: Any) -> ParallelEnv:

@@ -10,8 +10,15 @@ import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
-from pettingzoo.utils.conversions import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
+from assemblyzoo.envs.actions import (
+    PZ_RENDER_MODES,
+    StrictOrderEnforcingWrapper,
+    check_action,
+    check_render_mode,
+    ended_error,
+)
 from assemblyzoo.errors import InvalidActionError
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -58,40 +65,52 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo naming)
     A case drawn with the env's RNG (``reset(seed)``), at its first event, bases nominal.
 
     ## Episode End
-    Terminated after ``max_events`` events or when no robot is left to finish before another.
+    Terminated after ``max_events`` events or when no robot is left to finish before another;
+    truncated after ``max_cycles`` steps if that comes first (one step = one event = one
+    cycle: every agent acts once). A step after the end raises ``EpisodeEndedError``.
 
     ## Arguments
     ``profile`` ("ch4-1".."ch4-5"), ``coa`` (1-5), ``rails`` ("all" or "one": robots 2 and 4
     only), ``max_events``, ``increments``, ``rail_limits`` ((lo, hi) ft or None),
     ``rail_speed`` (ft/s), ``efficiency_weight``, ``mobility_cost_weight``, ``reward_scale``,
-    ``masked_action`` ("raise" or "penalty"), ``invalid_penalty``, ``render_mode`` ("ansi",
-    "rgb_array" (the MuJoCo cell, robots on their current bases) or None). A masked action
-    raises ``InvalidActionError`` (or, with "penalty", costs
-    ``invalid_penalty`` and keeps the robot in place); an action outside the space, of a
-    non-integer type, or a missing agent's action raises ``ValueError``.
+    ``masked_action`` ("penalty", the default, because PettingZoo's samplers
+    (``parallel_seed_test``) and plain RL algorithms ignore masks: a
+    masked action costs ``invalid_penalty`` and keeps the robot in place; or "raise":
+    ``InvalidActionError``), ``invalid_penalty``, ``max_cycles`` (int, default 10 000;
+    PettingZoo's utilities set it), ``render_mode`` (None | "human": prints the text view at
+    every step, ``render()`` returns None | "ansi" | "rgb_array": the MuJoCo cell, robots
+    on their current bases). An action outside the space (an integer of any size), of a
+    non-integer type, or a missing agent's action raises ``ValueError``. In the AEC form
+    (``env()``) each agent's action is checked when that agent steps, not when the cycle's
+    last agent does.
 
     ## Version History
     * v0: initial version.
+    * v0, revised with the PettingZoo conventions (issue 15; kept as v0 since nothing was
+      released): ``masked_action`` defaults to "penalty" (was "raise"), ``max_cycles``
+      (truncation), the "human" render mode, the AEC form checks each action at once, an
+      integer beyond int64 is a ``ValueError`` (was ``OverflowError``), and a step after the
+      end raises ``EpisodeEndedError``.
     """
 
-    metadata = {"name": "wing_mobility_v0", "render_modes": ["ansi", "rgb_array"],
-                "is_parallelizable": True}
+    metadata = {"name": "wing_mobility_v0", "render_modes": PZ_RENDER_MODES,
+                "is_parallelizable": True, "render_fps": 1}
 
     def __init__(self, profile: str = "ch4-5", coa: int = 1, rails: str = "all",
                  max_events: int = 3, increments: int = 5,
                  rail_limits: tuple[float, float] | None = None, rail_speed: float = 1.0,
                  efficiency_weight: float = 1.0, mobility_cost_weight: float = 1.0,
-                 reward_scale: float = 1e-6, masked_action: str = "raise",
-                 invalid_penalty: float = 0.1, render_mode: str | None = None) -> None:
+                 reward_scale: float = 1e-6, masked_action: str = "penalty",
+                 invalid_penalty: float = 0.1, render_mode: str | None = None,
+                 max_cycles: int = 10_000) -> None:
         if rails not in ("all", "one"):
             raise ValueError(f"rails must be 'all' or 'one', got {rails!r}")
-        if render_mode not in (None, "ansi", "rgb_array"):
-            raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
-                             f"got {render_mode!r}")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         if masked_action not in ("raise", "penalty"):
             raise ValueError(f"masked_action must be 'raise' or 'penalty', got {masked_action!r}")
-        if max_events < 1 or increments < 0:
-            raise ValueError("max_events must be >= 1 and increments >= 0")
+        if max_events < 1 or increments < 0 or max_cycles < 1:
+            raise ValueError("max_events and max_cycles must be >= 1 and increments >= 0")
+        self.max_cycles = int(max_cycles)
         self.profile, self.coa, self.rails = profile, coa, rails
         self.max_events, self.increments = max_events, increments
         self.rail_limits, self.rail_speed = rail_limits, rail_speed
@@ -173,28 +192,37 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo naming)
         self.agents = list(self.possible_agents)
         return self._observe(), {a: {} for a in self.agents}
 
+    def check_agent_action(self, agent: str, action: Any) -> tuple[int, bool]:
+        """(the index agent ``agent`` plays, whether ``action`` was masked): ValueError for
+        an action outside the space or not an integer, InvalidActionError for a masked one
+        with ``masked_action="raise"``; with "penalty" a masked action plays the robot's
+        current position."""
+        if not self.agents:
+            raise ended_error("wing_mobility_v0")
+        if agent not in self.agents:
+            raise ValueError(f"{agent!r} is not a live agent; agents are {self.agents}")
+        k = self.robots[self.possible_agents.index(agent)]
+        try:
+            act = check_action(action, int(self.action_space(agent).n))
+        except ValueError as err:
+            raise ValueError(f"{agent}: {err}") from None
+        if self._mask(k)[act]:
+            return act, False
+        if self.masked_action == "raise":
+            raise InvalidActionError(
+                f"{agent}: action {act} is masked (only the first-to-finish robot may move, "
+                "within the rail limits); pick an index where action_mask is 1, or pass "
+                "masked_action='penalty'")
+        return self._index(k), True  # documented penalty mode: the robot stays put
+
     def _check(self, actions: dict[str, Any]) -> tuple[dict[int, int], int]:
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for agents {missing}")
         chosen, n_masked = {}, 0
         for a, k in zip(self.possible_agents, self.robots, strict=True):
-            act = actions[a]
-            if isinstance(act, bool | np.bool_) or not isinstance(act, int | np.integer) and not (
-                    isinstance(act, np.ndarray) and act.shape == () and
-                    np.issubdtype(act.dtype, np.integer)):
-                raise ValueError(f"{a}: action must be an integer, got {act!r}")
-            if not self.action_space(a).contains(np.int64(act)):
-                raise ValueError(f"{a}: action {act!r} is outside {self.action_space(a)}")
-            if not self._mask(k)[int(act)]:
-                if self.masked_action == "raise":
-                    raise InvalidActionError(
-                        f"{a}: action {int(act)} is masked (only the first-to-finish robot "
-                        "may move, within the rail limits); pick an index where action_mask "
-                        "is 1, or pass masked_action='penalty'")
-                n_masked += 1
-                act = self._index(k)  # documented penalty mode: the robot stays put
-            chosen[k] = int(act)
+            chosen[k], masked = self.check_agent_action(a, actions[a])
+            n_masked += masked
         return chosen, n_masked
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -206,8 +234,8 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo naming)
             schedule_of,
         )
 
-        if not self.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
+        if self._state is None or not self.agents:
+            raise ended_error("wing_mobility_v0", self._state is not None)
         chosen, n_masked = self._check(actions)
         k, t_c = self._event
         before = schedule_of(self._state).efficiency
@@ -226,17 +254,20 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo naming)
         reward = r_eff + r_mob + r_inv
         self._event = next_event(self._state)
         done = self._event is None or len(self._state.events) >= self.max_events
-        if done:
+        trunc = not done and len(self._state.events) >= self.max_cycles
+        if done or trunc:
             self._event = None
         obs = self._observe()
         info = {"reward_efficiency": r_eff, "reward_mobility": r_mob, "reward_invalid": r_inv,
                 "efficiency": after,
                 "event_time": t_c, "mover": f"irb120_{k}", "moved": bool(moved)}
         agents = list(self.agents)
-        if done:
+        if done or trunc:
             self.agents = []
-        return (obs, {a: reward for a in agents}, {a: done for a in agents},
-                {a: False for a in agents}, {a: dict(info) for a in agents})
+        if self.render_mode == "human":
+            self.render()
+        return (obs, dict.fromkeys(agents, reward), dict.fromkeys(agents, done),
+                dict.fromkeys(agents, trunc), {a: dict(info) for a in agents})
 
     def final_efficiency(self) -> float:
         """Eq. 3.4 of the schedule as planned now."""
@@ -249,6 +280,12 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo naming)
             return None
         if self.render_mode == "rgb_array":
             return self._render_rgb()
+        if self.render_mode == "human":
+            print(self._ansi())
+            return None
+        return self._ansi()
+
+    def _ansi(self) -> str:
         from assemblyzoo.envs.wing.mobility import schedule_of
 
         st = self._state
@@ -286,6 +323,18 @@ def parallel_env(**kwargs: Any) -> raw_env:
     return raw_env(**kwargs)
 
 
+class _AecView(parallel_to_aec_wrapper):
+    """PettingZoo's AEC view of the Parallel env, checking each agent's action when that
+    agent steps (PettingZoo's own view passes them on when the cycle's last agent steps)."""
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if not (self.terminations[agent] or self.truncations[agent]):
+            self.env.check_agent_action(agent, action)
+        super().step(action)
+
+
 def env(**kwargs: Any) -> Any:
-    """The AEC view of the Parallel env (PettingZoo convention)."""
-    return parallel_to_aec(raw_env(**kwargs))
+    """The AEC view of the Parallel env (PettingZoo convention), with an order-enforcing
+    wrapper that raises on a step after the end."""
+    return StrictOrderEnforcingWrapper(_AecView(raw_env(**kwargs)))

@@ -3,12 +3,16 @@
 A policy file holds the method, its constructor parameters, the training cases' feature
 normalisation and the fitted state, validated against ``schemas/selector_policy.schema.json``.
 Every error names the field at fault (``state.cluster_heuristic[2]``); unknown keys, NaN and
-infinite numbers, out-of-range ids and inconsistent shapes are rejected. A loaded selector
-chooses exactly as the one that was saved.
+infinite numbers, out-of-range ids and inconsistent shapes are rejected, and so are (issue 15)
+more heuristics than the envs have (``n_heuristics`` > ``N_HEURISTICS``, so every id is one
+of the envs' 0..31), a parameter of the wrong type (``params.n_clusters: "4"``) and a
+scaling whose ``high`` is below its ``low``. A loaded selector chooses exactly as the one
+that was saved.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 from pathlib import Path
 from typing import Any
@@ -17,6 +21,7 @@ import jsonschema
 import numpy as np
 
 from assemblyzoo.errors import CellSchemaError
+from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.policies.features import MinMaxScaling, feature_columns
 from assemblyzoo.policies.learned import ForestSelector
 from assemblyzoo.policies.selectors import (
@@ -90,6 +95,43 @@ def _check_ids(ids: list[int], n: int, field: str) -> None:
             raise PolicySchemaError(f"{field}[{i}]", f"heuristic id {k} >= n_heuristics {n}")
 
 
+#: annotation (as written in a selector's ``__init__``) -> (what it accepts, the test)
+_PARAM_KINDS: dict[str, tuple[str, Any]] = {
+    "int": ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "float": ("a number", lambda v: isinstance(v, int | float) and not isinstance(v, bool)),
+    "bool": ("true or false", lambda v: isinstance(v, bool)),
+    "None": ("null", lambda v: v is None),
+    "Sequence[int]": ("a list of integers", lambda v: isinstance(v, list) and all(
+        isinstance(u, int) and not isinstance(u, bool) for u in v)),
+}
+
+
+def _check_params(cls: type[BaseSelector], params: dict[str, Any]) -> None:
+    """Each parameter's type, as the selector's ``__init__`` annotates it (an annotation this
+    table does not know is left to the constructor)."""
+    signature = inspect.signature(cls.__init__)
+    for name, value in params.items():
+        p = signature.parameters.get(name)
+        if p is None or not isinstance(p.annotation, str):
+            continue  # unknown names: the constructor's TypeError names them
+        parts = [part.strip() for part in p.annotation.split("|")]
+        if not all(part in _PARAM_KINDS for part in parts):
+            continue
+        if not any(_PARAM_KINDS[part][1](value) for part in parts):
+            wanted = " or ".join(_PARAM_KINDS[part][0] for part in parts)
+            raise PolicySchemaError(f"params.{name}", f"must be {wanted}, got {value!r}")
+
+
+def _check_scaling(scaling: dict[str, list[float]], n_feat: int) -> None:
+    for key in ("low", "high"):
+        if len(scaling[key]) != n_feat:
+            raise PolicySchemaError(f"scaling.{key}", f"needs {n_feat} values (one per feature)")
+    for j, (lo, hi) in enumerate(zip(scaling["low"], scaling["high"], strict=True)):
+        if hi < lo:
+            raise PolicySchemaError(f"scaling.high[{j}]",
+                                    f"{hi} is below scaling.low[{j}] = {lo}")
+
+
 def _check_state(method: str, st: dict[str, Any], n_feat: int, n_heur: int) -> None:
     """Consistency the schema cannot express: index ranges and matching lengths."""
     if "modes" in st:
@@ -142,12 +184,14 @@ def policy_from_dict(doc: Any) -> BaseSelector:
         e = max(errors, key=lambda e: len(list(e.absolute_path)))
         raise PolicySchemaError(json_path(e.absolute_path), e.message)
     n_feat, n_heur = len(doc["feature_names"]), int(doc["n_heuristics"])
-    for key in ("low", "high"):
-        if len(doc["scaling"][key]) != n_feat:
-            raise PolicySchemaError(f"scaling.{key}", f"needs {n_feat} values (one per feature)")
+    _check_scaling(doc["scaling"], n_feat)
+    if n_heur > N_HEURISTICS:
+        raise PolicySchemaError("n_heuristics", f"{n_heur} is more than the envs' "
+                                                f"{N_HEURISTICS} heuristics (ids 0..31)")
     method, st = doc["method"], doc["state"]
     _check_state(method, st, n_feat, n_heur)
     cls = METHODS[method]
+    _check_params(cls, doc["params"])
     try:
         sel: Any = cls(**doc["params"])
     except TypeError as exc:

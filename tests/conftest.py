@@ -21,16 +21,25 @@ def coa_plan(request: pytest.FixtureRequest) -> NominalPlan:
 
 
 def exported_schedule(out, *args: str) -> dict:
-    """``assemblyzoo schedule wing ARGS --out OUT``, checked from the JSON alone: every hole
-    drilled exactly once and separation kept (``export.check_schedule_dict``); the document."""
+    """``assemblyzoo schedule wing ARGS --out OUT``, checked from the JSON alone: strict JSON,
+    each robot's intervals back to back over [0, makespan] (format 2), every hole drilled
+    exactly once and separation kept (``export.check_schedule_dict``); the document."""
     import json
+    import math
+    from itertools import pairwise
 
     from assemblyzoo.cli import main
-    from assemblyzoo.envs.wing.export import check_schedule_dict
+    from assemblyzoo.envs.wing.export import FORMAT, check_schedule_dict
 
     assert main(["schedule", "wing", *args, "--out", str(out)]) == 0
-    doc = json.loads(out.read_text())
+    doc = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in {out}"))
+    assert doc["format"] == FORMAT
+    makespan = doc["metrics"]["makespan"]
+    for robot in doc["robots"]:
+        ivs = robot["timeline"]
+        assert ivs[0]["start"] == 0.0 and math.isclose(ivs[-1]["end"], makespan, abs_tol=1e-6)
+        assert all(math.isclose(a["end"], b["start"], abs_tol=1e-6) for a, b in pairwise(ivs))
     report = check_schedule_dict(doc)
     assert report["holes_missing"] == [] and report["holes_repeated"] == []
-    assert report["separation_violations"] == 0
+    assert report["separation_violations"] == 0 and report["gaps"] == 0 and report["passed"]
     return doc

@@ -1,4 +1,4 @@
-"""The local backend and backend-independent dataset generation (issue 9)."""
+"""The local backend and backend-independent dataset generation (issues 9 and 15)."""
 
 from __future__ import annotations
 
@@ -7,11 +7,15 @@ import pytest
 
 from assemblyzoo.training.backends import LocalBackend, make_backend
 from assemblyzoo.training.backends.dataset import (
+    ChunkTask,
     chunk_grid,
+    encode_part,
     generate_dataset,
     load_parts,
     parts_folder,
+    run_parameters,
 )
+from assemblyzoo.training.backends.parts import write_part
 from assemblyzoo.training.datasets.spia_dataset import _chunk, generate
 
 
@@ -65,14 +69,22 @@ def test_generate_dataset__resumes_with_every_case_exactly_once(tmp_path) -> Non
     assert not parts_folder(out).exists()
 
 
-def test_load_parts__rejects_another_runs_chunks(tmp_path) -> None:
+def test_load_parts__reports_another_runs_chunks_and_other_chunking(tmp_path) -> None:
     parts = tmp_path / "x.parquet.parts"
     parts.mkdir()
-    _chunk(("ch5-2", 0, 0, 2)).to_parquet(parts / "part-0000000-0000002.parquet")
-    with pytest.raises(ValueError, match="another run"):
-        load_parts(parts, chunk_grid("ch5-1", 0, 4, 2))
-    with pytest.raises(ValueError, match="another run"):  # other chunking
-        load_parts(parts, chunk_grid("ch5-2", 0, 4, 3))
+    other = run_parameters("ch5-2", 4, 0, 2, ChunkTask())
+    write_part(parts / "part-0000000-0000002.parquet",  # intact, checksummed, another run's
+               encode_part(_chunk(("ch5-2", 0, 0, 2)), {"run": other, "lo": 0, "hi": 2}))
+    issues: list = []
+    mine = run_parameters("ch5-1", 4, 0, 2, ChunkTask())
+    assert load_parts(parts, chunk_grid("ch5-1", 0, 4, 2), mine, issues.append) == {}
+    assert [(i.path.name, i.recomputed) for i in issues] == [
+        ("part-0000000-0000002.parquet", True)]
+    assert "another run's: profile ch5-2, not ch5-1" in issues[0].why
+    issues.clear()  # other chunking: not a part of this grid, left alone
+    assert load_parts(parts, chunk_grid("ch5-2", 0, 4, 3), other, issues.append) == {}
+    assert [(i.recomputed, i.why) for i in issues] == [
+        (False, "not a chunk of this run's grid")]
 
 
 def test_chunk_grid__covers_every_case_once() -> None:

@@ -120,7 +120,7 @@ def test_spia__ray_matches_local(cluster, spia_local) -> None:
     assert got["ms_all_heuristics_median"] > 0 and got["cpu_ms_all_heuristics_median"] > 0
 
 
-def test_address_without_ray_backend_is_refused() -> None:
+def test_address_without_ray_backend_is_refused(capsys) -> None:
     for bench in ("two-stage", "spia"):
-        with pytest.raises(SystemExit, match="--address is for the ray backend"):
-            main(["bench", bench, "--cases", "1", "--address", "auto", "--json", "-"])
+        assert main(["bench", bench, "--cases", "1", "--address", "auto", "--json", "-"]) == 2
+        assert "--address is for the ray backend" in capsys.readouterr().err

@@ -178,7 +178,7 @@ def test_chair_assembly__reward_terms_add_up_and_plans_satisfy_honoured_transfer
 
 
 def test_chair_assembly__masked_actions_raise_or_cost_the_penalty():
-    e = chair_assembly_v0.raw_env()
+    e = chair_assembly_v0.raw_env(masked_action="raise")
     e.reset(seed=0)
     mask = e.observe(e.agent_selection)["action_mask"]
     masked = int(np.flatnonzero(mask == 0)[0])  # the first transfer has one alternative
@@ -191,6 +191,28 @@ def test_chair_assembly__masked_actions_raise_or_cost_the_penalty():
     assert p.infos[agent]["reward_invalid"] == -0.25 and p.infos[agent]["choice"] == "regrasp"
     other = next(a for a in p.agents if a != p.agent_selection)
     assert p.observe(other)["action_mask"].tolist() == [1, 0, 0, 0]
+
+
+def test_chair_assembly__default_masked_action_is_the_penalty():
+    """Issue 15: PettingZoo's parallel_seed_test samples without masks; by default a masked
+    action costs invalid_penalty instead of raising."""
+    e = chair_assembly_v0.raw_env()
+    e.reset(seed=0)
+    agent = e.agent_selection
+    e.step(int(np.flatnonzero(e.observe(agent)["action_mask"] == 0)[0]))
+    assert e.infos[agent]["reward_invalid"] == -0.1 and e.infos[agent]["choice"] == "regrasp"
+
+
+@pytest.mark.parametrize("bad", [2**70, -2**70, np.uint64(2**64 - 1)])
+def test_chair_envs__huge_integers_are_value_errors(bad):
+    g = gymnasium.make(ANYTIME).unwrapped
+    g.reset(seed=0)
+    with pytest.raises(ValueError, match="outside"):
+        g.step(bad)
+    a = chair_assembly_v0.env()
+    a.reset(seed=0)
+    with pytest.raises(ValueError, match="outside"):
+        a.step(bad)
 
 
 def test_chair_assembly__deterministic_and_seed_dependent():

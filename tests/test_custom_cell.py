@@ -73,5 +73,6 @@ def test_custom_cell__unschedulable_layout_names_the_constraint(tmp_path):
     short["holes"] = [h for h in short["holes"] if h["x"] <= 20.0]
     src = tmp_path / "cell.json"
     src.write_text(json.dumps(short))
-    with pytest.raises(ScenarioError, match="Constraint"):
-        main(["schedule", "wing", "--cell-file", str(src), "--out", str(tmp_path / "s.json")])
+    with pytest.raises(ScenarioError, match="Constraint"):  # --debug: the error itself
+        main(["--debug", "schedule", "wing", "--cell-file", str(src), "--out",
+              str(tmp_path / "s.json")])

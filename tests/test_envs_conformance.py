@@ -1,4 +1,12 @@
-"""Conformance of every registered env and PettingZoo module (TESTING.md items 1-7)."""
+"""Conformance of every registered env and PettingZoo module (TESTING.md items 1-7).
+
+Every env runs PettingZoo's ``api_test``, ``parallel_api_test``, ``seed_test``,
+``parallel_seed_test``, ``render_test`` and ``performance_benchmark`` (about 5 s per env, its
+own fixed loop) or Gymnasium's and SB3's ``check_env`` with its default constructor
+arguments. PettingZoo's ``max_cycles_test`` cannot pass on these envs (see
+``test_pettingzoo_max_cycles_test__fails_only_where_the_game_cannot_meet_it``); the
+``max_cycles`` convention it checks is tested directly instead.
+"""
 
 import hashlib
 import importlib
@@ -15,23 +23,21 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pettingzoo.test import (
     api_test,
+    max_cycles_test,
     parallel_api_test,
     parallel_seed_test,
+    performance_benchmark,
     render_test,
     seed_test,
 )
 from pettingzoo.utils.conversions import parallel_to_aec
 
 import assemblyzoo.envs  # noqa: F401  (registers the Gymnasium ids)
+from assemblyzoo.envs.actions import EpisodeEndedError
 from assemblyzoo.envs.registration import GYMNASIUM_ENVS, PETTINGZOO_ENVS
 
 GYM_IDS = sorted(GYMNASIUM_ENVS)
 PZ_MODULES = list(PETTINGZOO_ENVS)
-
-
-#: constructor arguments for PettingZoo's seed tests, which sample actions without masks
-SEED_TEST_KWARGS = {"assemblyzoo.envs.wing_mobility_v0": {"masked_action": "penalty"},
-                    "assemblyzoo.envs.chair_assembly_v0": {"masked_action": "penalty"}}
 
 
 def _pz(name):
@@ -58,26 +64,143 @@ def test_pettingzoo_api_tests(module):
 
 
 @pytest.mark.parametrize("module", PZ_MODULES)
-def test_pettingzoo_seed_tests__over_a_full_episode(module):
+def test_pettingzoo_seed_tests__over_a_full_episode_with_default_arguments(module):
+    """parallel_seed_test samples without masks: the default masked_action accepts that."""
     m = _pz(module)
-    kwargs = SEED_TEST_KWARGS.get(module, {})
-    seed_test(lambda: m.env(**kwargs), num_cycles=400)
-    parallel_seed_test(lambda: m.parallel_env(**kwargs), num_cycles=400)
+    seed_test(m.env, num_cycles=400)
+    parallel_seed_test(m.parallel_env, num_cycles=400)
 
 
 @pytest.mark.parametrize("module", PZ_MODULES)
-def test_pettingzoo_render_test(module):
+def test_pettingzoo_render_test__every_mode_with_default_arguments(module, capsys):
     m = _pz(module)
-    modes = m.raw_env.metadata["render_modes"]
-    fast = [mode for mode in modes if mode != "rgb_array"]  # rgb_array: tested below once
+    assert m.raw_env.metadata["render_modes"] == ["human", "ansi", "rgb_array"]
+    render_test(m.env)
+    assert capsys.readouterr().out  # "human" printed the text view
 
-    def make(render_mode=None):
-        e = m.env(render_mode=render_mode if render_mode in fast else None)
-        e.metadata = {**e.metadata, "render_modes": fast}
-        return e
 
-    assert "ansi" in fast
-    render_test(make)
+@pytest.mark.slow
+@pytest.mark.parametrize("module", PZ_MODULES)
+def test_pettingzoo_performance_benchmark__runs_with_default_arguments(module, capsys):
+    """PettingZoo's own fixed 5 s loop (no budget argument): about 5 s per env."""
+    performance_benchmark(_pz(module).env())
+    out = capsys.readouterr().out
+    turns = float(next(line for line in out.splitlines() if "turns per second" in line)
+                  .split()[0])
+    assert turns > 0
+
+
+#: where PettingZoo's max_cycles_test fails, and why no env of this game can pass it: the
+#: AEC half needs every agent to act exactly max_cycles times, but the turn-based AEC forms
+#: give the turn to the game's next actor (SPIA's next bidder, the robot holding the chair:
+#: DESIGN §6); the parallel half needs an episode of at least 4 steps, and a mobility case
+#: has at most 3-4 re-optimisation events.
+MAX_CYCLES_TEST_FAILS_AT = {
+    "assemblyzoo.envs.wing_auction_v0": "max_cycles == np.max(agent_counts) - 1",
+    "assemblyzoo.envs.chair_assembly_v0": "max_cycles == np.max(agent_counts) - 1",
+    "assemblyzoo.envs.wing_mobility_v0": "max_cycles == pstep",
+}
+
+
+@pytest.mark.parametrize("module", PZ_MODULES)
+def test_pettingzoo_max_cycles_test__fails_only_where_the_game_cannot_meet_it(module):
+    """Both forms take ``max_cycles`` and run to their end under it; the utility fails at
+    the assertion named above and nowhere else (a TypeError, a crash or an episode that
+    ignores max_cycles would fail elsewhere)."""
+    with pytest.raises(AssertionError) as err:
+        max_cycles_test(_pz(module))
+    assert str(err.traceback[-1].statement).strip() == \
+        f"assert {MAX_CYCLES_TEST_FAILS_AT[module]}"
+
+
+@pytest.mark.parametrize("module", PZ_MODULES)
+@pytest.mark.parametrize("max_cycles", [1, 2])
+def test_max_cycles__truncates_both_forms_after_that_many_cycles(module, max_cycles):
+    """A cycle of these turn-based games is one step (one acting agent) in both forms."""
+    m = _pz(module)
+    p = m.parallel_env(max_cycles=max_cycles)
+    obs, _ = p.reset(seed=3)
+    rng = np.random.default_rng(0)
+    steps = 0
+    while p.agents:
+        acts = {a: int(rng.choice(np.flatnonzero(obs[a]["action_mask"]))) for a in p.agents}
+        obs, _, term, trunc, _ = p.step(acts)
+        steps += 1
+    assert steps == max_cycles and all(trunc.values()) and not any(term.values())
+    e = m.env(max_cycles=max_cycles)
+    e.reset(seed=3)
+    live, truncated = 0, set()
+    for agent in e.agent_iter():
+        o, _, term, trunc, _ = e.last()
+        if term or trunc:
+            assert trunc and not term
+            truncated.add(agent)
+            e.step(None)
+        else:
+            e.step(int(rng.choice(np.flatnonzero(o["action_mask"]))))
+            live += 1
+    cycles = live // len(e.possible_agents) if module.endswith("mobility_v0") else live
+    assert cycles == max_cycles and truncated == set(e.possible_agents)
+
+
+def _finish_aec(e, rng):
+    for _agent in e.agent_iter():
+        o, _, term, trunc, _ = e.last()
+        e.step(None if term or trunc else int(rng.choice(np.flatnonzero(o["action_mask"]))))
+    assert not e.agents
+
+
+@pytest.mark.parametrize("name", GYM_IDS + PZ_MODULES)
+def test_every_env__stepping_a_finished_episode_raises(name):
+    """Issue 15, conventions: no env accepts a step once its episode is over."""
+    rng = np.random.default_rng(1)
+    if name in GYM_IDS:
+        e = gymnasium.make(name).unwrapped
+        e.reset(seed=2)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = e.step(int(rng.choice(np.flatnonzero(e.action_masks()))))
+            done = term or trunc
+        with pytest.raises(EpisodeEndedError, match="reset"):
+            e.step(0)
+        e.reset(seed=2)
+        e.step(0)  # a reset makes it usable again
+        return
+    m = _pz(name)
+    # raw_env is the AEC env itself, except in wing_mobility_v0 (Parallel-native)
+    for make in (m.env,) if name.endswith("mobility_v0") else (m.env, m.raw_env):
+        e = make()
+        e.reset(seed=2)
+        _finish_aec(e, rng)
+        with pytest.raises(EpisodeEndedError, match="reset"):
+            e.step(0)
+    p = m.parallel_env()
+    obs, _ = p.reset(seed=2)
+    while p.agents:
+        obs, *_ = p.step({a: int(np.flatnonzero(obs[a]["action_mask"])[0]) for a in p.agents})
+    with pytest.raises(EpisodeEndedError, match="reset"):
+        p.step({a: 0 for a in p.possible_agents})
+
+
+def test_chair_anytime__a_step_after_truncation_raises():
+    e = gymnasium.make("assemblyzoo/ChairAnytime-v0", max_steps=1).unwrapped
+    e.reset(seed=0)
+    _, _, term, trunc, _ = e.step(int(np.flatnonzero(e.action_masks())[-1]))
+    assert trunc and not term
+    with pytest.raises(EpisodeEndedError, match="reset"):
+        e.step(0)
+
+
+def test_wing_heuristic__a_second_step_does_not_pay_another_heuristics_reward():
+    """Item 7: the bandit paid every heuristic's reward on the same case, one per step."""
+    e = gymnasium.make("assemblyzoo/WingHeuristic-v0")
+    e.reset(seed=4)
+    _, r, term, _, _ = e.step(3)
+    assert term and r > 0
+    with pytest.raises(EpisodeEndedError):
+        e.step(27)
+    with pytest.raises(EpisodeEndedError):  # stays ended, however often it is asked
+        e.step(3)
 
 
 @pytest.mark.parametrize("name", GYM_IDS + PZ_MODULES)
@@ -183,14 +306,8 @@ def test_pz_reset_after_steps__restores_the_initial_state(module):
 BAD_ACTIONS = st.one_of(
     st.none(), st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**6, -1),
     st.integers(32, 10**6), st.text(max_size=3), st.just(np.array([1, 2])),
-    st.just(np.float32(np.nan)), st.just(np.array([[3]])), st.just(True))
-
-
-def _step_cycle(aec, action):
-    """Step ``action`` for up to one full cycle of agents: an AEC view of a parallel env
-    (parallel_to_aec) only validates once every agent has acted."""
-    for _ in range(len(aec.agents)):
-        aec.step(action)
+    st.just(np.float32(np.nan)), st.just(np.array([[3]])), st.just(True),
+    st.integers(2**62, 2**80), st.just(-2**70), st.just(np.uint64(2**64 - 1)))
 
 
 def _raise_kwargs(make, **extra):
@@ -220,7 +337,7 @@ def test_pz_envs__reject_bad_actions_with_value_error(module, action):
     a.reset(seed=0)
     if a.agents and not (a.terminations[a.agent_selection] or a.truncations[a.agent_selection]):
         with pytest.raises(ValueError):
-            _step_cycle(a, action)
+            a.step(action)  # at once, by the agent that steps (AEC views included)
     p = m.parallel_env()
     p.reset(seed=0)
     if p.agents:
@@ -234,7 +351,50 @@ def test_pz_envs__none_for_a_live_agent_is_a_value_error(module):
     a.reset(seed=0)
     if a.agents and not a.terminations[a.agent_selection]:
         with pytest.raises(ValueError):
-            _step_cycle(a, None)
+            a.step(None)
+
+
+@pytest.mark.parametrize("module", PZ_MODULES)
+def test_pz_envs__2_to_the_70_is_a_value_error_not_an_overflow(module):
+    m = _pz(module)
+    a = m.env()
+    a.reset(seed=0)
+    with pytest.raises(ValueError, match="outside"):
+        a.step(2**70)
+    p = m.parallel_env()
+    p.reset(seed=0)
+    with pytest.raises(ValueError, match="outside"):
+        p.step(dict.fromkeys(p.agents, 2**70))
+
+
+@pytest.mark.parametrize("masked_action", ["raise", "penalty"])
+def test_wing_mobility_aec__checks_each_agents_action_when_it_steps(masked_action):
+    """Item 8: the AEC view took a bad action from one agent and raised only when the
+    cycle's last agent stepped."""
+    from assemblyzoo.envs import wing_mobility_v0
+    from assemblyzoo.errors import InvalidActionError
+
+    def mask():
+        return np.asarray(e.observe(e.agent_selection)["action_mask"])
+
+    e = wing_mobility_v0.env(masked_action=masked_action)
+    e.reset(seed=1)
+    first = e.agent_selection
+    with pytest.raises(ValueError, match=first):
+        e.step(99)
+    assert e.agent_selection == first  # nothing was recorded
+    while mask().all():  # the mover may choose any candidate: it plays one
+        e.step(int(np.flatnonzero(mask())[0]))
+    agent = e.agent_selection
+    assert agent != e.possible_agents[-1]  # not the agent whose step ends the cycle
+    masked = int(np.flatnonzero(mask() == 0)[0])
+    if masked_action == "raise":
+        with pytest.raises(InvalidActionError, match=agent):
+            e.step(masked)
+        assert e.agent_selection == agent
+    else:
+        e.step(masked)  # the documented penalty, charged when the cycle ends
+        assert e.agent_selection != agent
 
 
 @pytest.mark.parametrize("name", GYM_IDS + PZ_MODULES)
@@ -251,14 +411,7 @@ def test_masked_actions__raise_invalid_action_error(name):
         e.reset(seed=0)
         masked = np.flatnonzero(np.asarray(e.observe(e.agent_selection)["action_mask"]) == 0)
 
-        def step(action):
-            first = e.agent_selection
-            e.step(action)
-            # an AEC view of a parallel env validates after the cycle: let the others act
-            while e.agents and e.agent_selection != first and not e.terminations.get(
-                    e.agent_selection, True):
-                mask = np.asarray(e.observe(e.agent_selection)["action_mask"])
-                e.step(int(np.flatnonzero(mask)[0]))
+        step = e.step  # at once, AEC views of parallel envs included
     if len(masked) == 0:
         pytest.skip(f"{name}: every action is valid in its first state (mask of ones)")
     with pytest.raises(InvalidActionError):

@@ -137,3 +137,14 @@ def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
                  "per_decision_curve_ch5-2.png"):
         assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG"
     assert "## Per-decision selection" in (out / "report.md").read_text()
+
+
+def test_main_job__results_and_report_name_the_package_version(job) -> None:
+    import json
+
+    from assemblyzoo import __version__
+
+    args, _ = job
+    out = Path(args.out)
+    assert json.loads((out / "results.json").read_text())["assemblyzoo"]["version"] == __version__
+    assert f"Made by assemblyzoo {__version__}" in (out / "report.md").read_text()

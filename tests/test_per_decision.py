@@ -106,6 +106,10 @@ def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heur
         assert set(r["methods"][k]) == {"efficiency_mean", "efficiency_std",
                                         "ms_per_case_median"}
     assert r["optimum"] is None and r["training"]["rl"]["warm_start"]
+    from assemblyzoo.training.experiments.per_decision_bench import format_table
+
+    table = format_table(r)  # every row prints, a method without a time included
+    assert "learned_rl_warm_start" in table and "learned_rl " in table
     assert r["closed_gap_vs_vbs"]["sbs"] == 0 and r["closed_gap_vs_vbs"]["vbs"] == 1
     assert r["methods"]["rollout"]["efficiency_mean"] >= r["methods"]["sbs"]["efficiency_mean"]
     assert r["training"]["rows"] > 0

@@ -135,17 +135,19 @@ def test_train_per_decision_cli__two_workers_write_the_dagger_policy_and_summary
     assert (tmp_path / "pd.json.parts" / "manifest.json").exists()
     assert _cli("--out", str(out), "--resume", "--json", str(js)) == 0
     assert json.loads(js.read_text())["resumed_parts"] == 9
-    with pytest.raises(SystemExit, match=r"^error: resume: --seed is 3 here but 0 in "):
-        _cli("--out", str(out), "--resume", "--seed", "3")
+    capsys.readouterr()
+    assert _cli("--out", str(out), "--resume", "--seed", "3") == 2
+    assert capsys.readouterr().err.startswith("error: resume: --seed is 3 here but 0 in ")
 
 
 @pytest.mark.parametrize("bad, match", [(("--workers", "0"), "--workers"),
                                         (("--cases", "0"), "--cases"),
                                         (("--address", "auto"), "--backend ray")])
-def test_train_per_decision_cli__bad_options_are_one_line_errors(tmp_path, bad, match):
-    with pytest.raises(SystemExit, match=f"^error: .*{match}") as err:
-        _cli("--out", str(tmp_path / "p.json"), *bad)
-    assert "\n" not in str(err.value.code)
+def test_train_per_decision_cli__bad_options_are_one_line_errors(tmp_path, bad, match, capsys):
+    assert _cli("--out", str(tmp_path / "p.json"), *bad) == 2
+    err = capsys.readouterr().err
+    lines = err.splitlines()  # error: ... and at most a hint: line
+    assert lines[0].startswith("error: ") and match in err and len(lines) <= 2
 
 
 def test_train_per_decision_cli__ray_backend_gives_the_dagger_policy(reference, tmp_path):

@@ -92,6 +92,17 @@ BAD = [
     ("forest", ["state", "trees", 1, "value", 0], [0.1], "state.trees[1].value[0]"),
     ("forest", ["state", "trees", 0, "feature", 0], 9, "state.trees[0].feature[0]"),
     ("forest", ["state", "trees", 0, "threshold"], [0.5], "state.trees[0].threshold"),
+    # issue 15: string parameters, high below low, more heuristics than the envs have
+    ("kmeans", ["params", "n_clusters"], "4", "params.n_clusters"),
+    ("kmeans", ["params", "lam"], "3.0", "params.lam"),
+    ("kmeans", ["params", "modes"], "01", "params.modes"),
+    ("kmeans", ["params", "relative_modes"], 1, "params.relative_modes"),
+    ("forest", ["params", "max_features"], "1.0", "params.max_features"),
+    ("forest", ["params", "n_estimators"], True, "params.n_estimators"),
+    ("random", ["params", "random_state"], 2.5, "params.random_state"),
+    ("axis", ["params", "grid_step"], None, "params.grid_step"),
+    ("kmeans", ["scaling", "high", 2], -1e9, "scaling.high[2]"),
+    ("sbs", ["n_heuristics"], 64, "n_heuristics"),
 ]
 
 
@@ -103,6 +114,18 @@ def test_policy__malformed_file_is_rejected_naming_the_field(docs, method, path,
         policy_from_dict(doc)
     assert err.value.field == field
     assert str(err.value).startswith(field)
+
+
+def test_policy__heuristic_ids_the_envs_do_not_have_are_rejected(docs) -> None:
+    """Issue 15: with n_heuristics raised to 64, ids 32..63 passed the id check."""
+    doc = _set(_set(docs["kmeans"], ["n_heuristics"], 64),
+               ["state", "cluster_heuristic", 1], 40)
+    with pytest.raises(PolicySchemaError, match="32 heuristics") as err:
+        policy_from_dict(doc)
+    assert err.value.field == "n_heuristics"
+    ok = _set(docs["kmeans"], ["n_heuristics"], 8)  # a smaller portfolio stays loadable
+    ok = _set(ok, ["state", "cluster_heuristic"], [0, 7, 3, 1])
+    assert list(policy_from_dict(ok).cluster_heuristic_) == [0, 7, 3, 1]
 
 
 def test_policy__not_json_is_rejected(tmp_path: Path) -> None:

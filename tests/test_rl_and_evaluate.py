@@ -60,3 +60,145 @@ def test_train_rl_cli__writes_model_and_evaluation(tmp_path):
                  "--json", str(tmp_path / "r.json")]) == 0
     assert (tmp_path / "model.zip").exists()
     assert json.loads((tmp_path / "r.json").read_text())["episodes"] == 2
+
+
+# --- issue 15, item 4: a policy is checked against the env it drives, before any episode ---
+
+from assemblyzoo.errors import UsageError  # noqa: E402
+from assemblyzoo.training.experiments.envs_bench import (  # noqa: E402
+    EnvsBenchArgs,
+    run_benchmark,
+)
+
+REFUSED = [  # (env, policy, words the one-line message must hold)
+    ("wing_auction_v0", "alg1", "baseline_action"),  # the README example's crash
+    ("chair_assembly_v0", "alg1", "baseline_action"),
+    ("chair_assembly_v0", "sbs", "heuristic id"),
+    ("assemblyzoo/ChairAnytime-v0", "fixed:27", "not a heuristic id or an alternative"),
+    ("assemblyzoo/ChairAnytime-v0", "sbs", "heuristic id"),
+    ("wing_mobility_v0", "sbs", "heuristic id"),
+    ("wing_mobility_v0", "fixed:3", "not a heuristic id or an alternative"),
+    ("chair_assembly_v0", "fixed:2", "alternative 1 is missing"),
+    ("assemblyzoo/WingHeuristic-v0", "alg1", "baseline_action"),
+]
+
+
+@pytest.mark.parametrize(("env_id", "policy", "why"), REFUSED)
+def test_evaluate__a_policy_that_means_nothing_on_the_env_is_a_usage_error(env_id, policy,
+                                                                           why):
+    with pytest.raises(UsageError) as err:
+        evaluate(env_id, make_policy(policy), 1, 0)
+    msg = str(err.value)
+    assert "\n" not in msg and policy in msg and env_id in msg and why in msg
+    assert "valid there:" in msg and "random" in msg
+
+
+@pytest.mark.parametrize(("env_id", "policy"), [
+    ("chair_assembly_v0", "fixed:0"), ("chair_assembly_v0", "fixed:1"),
+    ("assemblyzoo/ChairAnytime-v0", "alg1"), ("wing_mobility_v0", "random"),
+    ("assemblyzoo/ChairAnytime-v0", "random")])
+def test_evaluate__the_policies_the_table_allows_run(env_id, policy):
+    r = evaluate(env_id, make_policy(policy), 1, 0)
+    assert r["episodes"] == 1 and r["steps"] >= 1
+
+
+def test_evaluate_cli__alg1_on_wing_auction_is_an_error_line_not_a_traceback(capsys):
+    assert main(["evaluate", "--env", "wing_auction_v0", "--policy", "alg1",
+                 "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: policy 'alg1' cannot drive wing_auction_v0")
+    assert "Traceback" not in err and "hint:" in err
+
+
+def test_evaluate__unknown_env_and_bad_episodes_are_usage_errors():
+    with pytest.raises(UsageError, match="WingHeuristic-v0"):
+        evaluate("no_such_env_v0", make_policy("random"), 1, 0)
+    with pytest.raises(UsageError, match="episodes"):
+        evaluate("wing_auction_v0", make_policy("random"), 0, 0)
+    with pytest.raises(UsageError, match="0..31"):
+        make_policy("fixed:abc")
+
+
+def _selector_file(tmp_path):
+    from assemblyzoo.policies.evaluation import make_selector
+    from assemblyzoo.policies.persistence import save_policy
+    from assemblyzoo.policies.synthetic import synthetic_selection_data
+
+    x, y = synthetic_selection_data(60, np.random.default_rng(0))
+    return save_policy(make_selector("sbs").fit(x, y), tmp_path / "selector.json")
+
+
+def _per_decision_file(tmp_path):
+    from assemblyzoo.policies.per_decision import MODEL_FEATURES, PerDecisionPolicy
+
+    rng = np.random.default_rng(0)
+    policy = PerDecisionPolicy(n_estimators=2).fit(rng.random((20, len(MODEL_FEATURES))),
+                                                   rng.random(20))
+    path = tmp_path / "pd.json"
+    policy.save(path)
+    return path
+
+
+@pytest.mark.parametrize("env_id", ["wing_auction_v0", "assemblyzoo/ChairAnytime-v0"])
+def test_evaluate__a_selector_file_drives_wing_heuristic_only(tmp_path, env_id):
+    path = str(_selector_file(tmp_path))
+    assert evaluate("assemblyzoo/WingHeuristic-v0", make_policy(path), 1, 0)["steps"] == 1
+    with pytest.raises(UsageError, match="selector file .* cannot drive .*one heuristic"):
+        evaluate(env_id, make_policy(path), 1, 0)
+
+
+def test_evaluate__a_per_decision_file_drives_wing_auction_only(tmp_path):
+    path = str(_per_decision_file(tmp_path))
+    with pytest.raises(UsageError, match="per-decision file .* cannot drive "
+                                         "assemblyzoo/WingHeuristic-v0"):
+        evaluate("assemblyzoo/WingHeuristic-v0", make_policy(path), 1, 0)
+
+
+def test_evaluate__an_sb3_model_drives_only_the_env_it_was_trained_on(tmp_path):
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", gymnasium.make("assemblyzoo/WingHeuristic-v0"), n_steps=8,
+                batch_size=8, device="cpu")
+    path = tmp_path / "a" / "model.zip"
+    model.save(path)
+    assert evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(path)), 1, 0)["steps"] == 1
+    with pytest.raises(UsageError, match=r"shape \(7,\) and 32 actions, the env has"):
+        evaluate("assemblyzoo/ChairAnytime-v0", make_policy(str(path)), 1, 0)
+    with pytest.raises(UsageError, match="shape"):
+        evaluate("wing_auction_v0", make_policy(str(path)), 1, 0)
+    # train rl's evaluation.json beside model.zip names the env it trained on
+    (path.parent / "evaluation.json").write_text(json.dumps(
+        {"args": {"env": "wing_auction_v0"}}))
+    with pytest.raises(UsageError, match=r"trained on wing_auction_v0 \(evaluation.json\)"):
+        evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(path)), 1, 0)
+
+
+# --- issue 15, item 9: bench envs times each env for a fixed wall time ---
+
+@pytest.mark.parametrize("bad", [{"seconds": 0}, {"seconds": -1.0}, {"seconds": float("nan")},
+                                 {"seconds": "5"}, {"min_episodes": 0},
+                                 {"min_episodes": 1.5}])
+def test_envs_bench__bad_arguments_are_usage_errors(bad):
+    with pytest.raises(UsageError):
+        run_benchmark(EnvsBenchArgs(**bad))
+
+
+def test_envs_bench__times_every_env_for_at_least_the_wall_time_in_whole_episodes():
+    r = run_benchmark(EnvsBenchArgs(seconds=0.2, seed=3))
+    names = {"assemblyzoo/ChairAnytime-v0", "assemblyzoo/WingHeuristic-v0",
+             "wing_auction_v0", "wing_mobility_v0", "chair_assembly_v0"}
+    assert set(r["steps_per_second"]) == names and r["seconds"] == 0.2
+    for name in names:
+        assert r["episodes"][name] >= 1 and r["timed_seconds"][name] >= 0.2
+        assert r["steps_per_second"][name] == pytest.approx(
+            r["steps"][name] / r["timed_seconds"][name])
+    # WingHeuristic-v0 is a one-step bandit: one step per episode, many episodes in 0.2 s
+    assert r["steps"]["assemblyzoo/WingHeuristic-v0"] == r["episodes"][
+        "assemblyzoo/WingHeuristic-v0"] > 1
+
+
+def test_envs_bench_cli__json_keys(capsys):
+    assert main(["bench", "envs", "--seconds", "0.05", "--json", "-", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"steps_per_second", "steps", "episodes", "timed_seconds", "seconds"} <= set(out)
+    assert main(["bench", "envs", "--seconds", "0"]) == 2

@@ -83,6 +83,6 @@ def test_schedule_rollout_export__passes_the_checker_and_matches_the_planner(tmp
     ro = rollout(case.problem, RolloutParams(base=7))
     assert doc["metrics"]["efficiency_eq_5_3"] == pytest.approx(
         efficiency_eq_5_3(case, ro.result.makespan, ro.result.tool_changes))
-    with pytest.raises(SystemExit, match="--base"):
-        main(["schedule", "wing", "--method", "rollout", "--base", "40", "--out",
-              str(tmp_path / "x.json")])
+    assert main(["schedule", "wing", "--method", "rollout", "--base", "40", "--out",
+                 str(tmp_path / "x.json")]) == 2  # error: ... --base ... (cli.main)
+    assert not (tmp_path / "x.json").exists()

@@ -97,5 +97,4 @@ def test_bench_scale_cli__json_keys(tmp_path, capsys) -> None:
     assert [(s["pairs"], s["density"]) for s in r["sizes"]] == [(1, 0.5), (2, 0.5)]
     assert set(r["growth_exponent"]) >= {"two_stage_ms_vs_holes", "spia_ms_vs_robots",
                                          "spia_ms_vs_leftover_tasks"}
-    with pytest.raises(ValueError, match="PAIRS:DENSITY"):
-        main(["bench", "scale", "--sizes", "two", "--quiet"])
+    assert main(["bench", "scale", "--sizes", "two", "--quiet"]) == 2  # PAIRS:DENSITY

@@ -42,8 +42,8 @@ def test_train_selector__writes_a_policy_that_chooses_as_a_direct_fit(dataset, m
 def test_train_selector__missing_column_is_reported(tmp_path: Path) -> None:
     p = tmp_path / "bad.parquet"
     synthetic_frame(20).drop(columns=["eff_31"]).to_parquet(p)
-    with pytest.raises(ValueError, match="eff_31"):
-        main(["train", "selector", "--data", str(p), "--method", "axis", "--out",
+    with pytest.raises(ValueError, match="eff_31"):  # --debug: the error itself
+        main(["--debug", "train", "selector", "--data", str(p), "--method", "axis", "--out",
               str(tmp_path / "p.json")])
 
 

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from assemblyzoo.cli import main
-from assemblyzoo.cli.verify import check_times, monitor_schedule
+from assemblyzoo.cli.verify import check_times, explicit_schedule, monitor_schedule
 from assemblyzoo.envs.wing.geometry import wing_cell
 
 
@@ -41,10 +41,12 @@ def test_monitor__a_separated_schedule_has_no_contact():
     result = monitor_schedule(synthetic_schedule(SAFE, repair={"r_b2": 1}))
     assert result["contacts"] == []
     assert result["unreachable"] == []
-    assert result["frames_checked"] == len(check_times(synthetic_schedule(SAFE, {"r_b2": 1}),
-                                                       2000))
+    explicit, _ = explicit_schedule(synthetic_schedule(SAFE, {"r_b2": 1}))
+    assert result["frames_checked"] == len(check_times(explicit, 2000))
     assert result["min_distance_m"] > 0.0
     assert result["min_separation_2d_ft"] >= result["alpha_d_ee_ft"]
+    assert result["passed"] and result["separation_violations"] == 0
+    assert result["gaps"] == 3  # the robots without the repair finish 60 s early
 
 
 def test_monitor__two_arms_on_one_hole_collide_in_3d_and_break_the_2d_rule():
@@ -55,6 +57,7 @@ def test_monitor__two_arms_on_one_hole_collide_in_3d_and_break_the_2d_rule():
     assert result["min_distance_m"] < 0.0
     assert result["min_distance_pair"] == "r_b1-r_t1"
     assert result["min_separation_2d_ft"] == 0.0
+    assert not result["passed"] and result["separation_violations"] == 3
 
 
 def test_check_times__subsamples_to_the_frame_budget():
@@ -73,6 +76,64 @@ def test_cli_verify__writes_the_json_keys_and_exit_status(tmp_path):
     assert {"contacts", "min_distance_m", "frames_checked"} <= set(result)
     assert main(["verify", "wing", str(clash), "--json", str(out), "--quiet"]) == 1
     assert json.loads(out.read_text())["contacts"]
+
+
+def _run(tmp_path, capsys, schedule) -> tuple[int, dict, str]:
+    path, out = tmp_path / "s.json", tmp_path / "r.json"
+    path.write_text(json.dumps(schedule))
+    rc = main(["verify", "wing", str(path), "--json", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    return rc, (json.loads(out.read_text()) if out.exists() else {}), err
+
+
+def test_cli_verify__two_robots_at_one_point_fail_even_without_a_3d_contact(tmp_path, capsys):
+    """Issue 15 item 5: 0.0 ft against a 3.0 ft rule exited 0 when the point is out of both
+    arms' reach (they park, so nothing touches in 3D)."""
+    far = [(14.0, 30.0)] * 3
+    rc, result, err = _run(tmp_path, capsys, synthetic_schedule(dict(SAFE, r_b1=far, r_b2=far)))
+    assert rc == 1 and result["passed"] is False and result["contacts"] == []
+    assert result["separation_violations"] == 3 and result["min_separation_2d_ft"] == 0.0
+    v = result["violations"][0]
+    assert v["robots"] == ["r_b1", "r_b2"] and v["separation_ft"] == 0.0
+    assert err.startswith("error: ") and "3 separation violations" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_cli_verify__an_idle_robot_standing_at_its_hole_counts(tmp_path, capsys):
+    sched = synthetic_schedule(SAFE)
+    t_b1 = sched["robots"][0]["timeline"]
+    t_b1.append({"kind": "idle", "task": None, "start": 90.0, "end": 200.0, "x": 6.0,
+                 "y": 3.0, "radius": 0.0})
+    out = {"kind": "idle", "task": None, "x": None, "y": None, "radius": None}
+    sched["robots"][2]["timeline"] += [
+        dict(out, start=90.0, end=150.0),
+        {"kind": "task", "task": 9, "start": 150.0, "end": 180.0, "x": 6.5, "y": 3.0,
+         "radius": 0.0}, dict(out, start=180.0, end=200.0)]
+    rc, result, _ = _run(tmp_path, capsys, sched)
+    assert rc == 1 and result["separation_violations"] == 1
+    assert result["violations"][0]["kinds"] == ["idle", "task"]
+    t_b1[-1].update(x=None, y=None, radius=None)  # out of the cell instead: no conflict
+    rc, result, _ = _run(tmp_path, capsys, sched)
+    assert rc == 0 and result["passed"]
+
+
+@pytest.mark.parametrize("value,field", [("NaN", "robots[0].timeline[1].x"),
+                                         ("Infinity", "robots[0].timeline[1].x")])
+def test_cli_verify__a_non_finite_coordinate_is_a_one_line_usage_error(tmp_path, capsys, value,
+                                                                        field):
+    text = json.dumps(synthetic_schedule(SAFE))
+    text = text.replace('"x": 4', f'"x": {value}', 1)
+    path = tmp_path / "nan.json"
+    path.write_text(text)
+    assert main(["verify", "wing", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("error: ") and field in err[0] and "finite" in err[0]
+    assert err[1].startswith("hint: ") and len(err) == 2
+
+
+def test_cli_verify__a_missing_file_is_a_usage_error(tmp_path, capsys):
+    assert main(["verify", "wing", str(tmp_path / "nope.json"), "--quiet"]) == 2
+    assert "cannot read the schedule" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("content,field", [

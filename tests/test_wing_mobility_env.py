@@ -28,8 +28,8 @@ def test_parallel_api_test() -> None:
 
 
 def test_parallel_seed_test() -> None:
-    # random unmasked samples: the documented penalty mode keeps the robot in place
-    parallel_seed_test(lambda: wm.parallel_env(**KW, masked_action="penalty"), num_cycles=10)
+    # random unmasked samples: the default penalty mode keeps the robot in place
+    parallel_seed_test(lambda: wm.parallel_env(**KW), num_cycles=10)
 
 
 def test_aec_api_test() -> None:
@@ -79,11 +79,12 @@ def test_reset_seed__restores_the_initial_state() -> None:
 
 
 def test_invalid_actions__documented_errors() -> None:
-    env = wm.parallel_env(**KW)
+    env = wm.parallel_env(**KW, masked_action="raise")
     obs, _ = env.reset(seed=1)
     good = _policy(env, obs, np.random.default_rng(0))
     a = env.agents[0]
-    for bad in (99, -1, 2.5, None, np.nan, True, "1", np.array([1, 2])):
+    for bad in (99, -1, 2.5, None, np.nan, True, "1", np.array([1, 2]), 2**70, -2**70,
+                np.uint64(2**64 - 1)):  # 2**70: an OverflowError before issue 15
         with pytest.raises(ValueError):
             env.step({**good, a: bad})
     masked = {ag: int(np.flatnonzero(obs[ag]["action_mask"] == 0)[0])
@@ -97,7 +98,8 @@ def test_invalid_actions__documented_errors() -> None:
 
 
 def test_masked_action_penalty__stays_put_and_is_charged() -> None:
-    env = wm.parallel_env(**KW, masked_action="penalty", invalid_penalty=0.5)
+    assert wm.parallel_env().masked_action == "penalty"  # the default since issue 15
+    env = wm.parallel_env(**KW, invalid_penalty=0.5)
     obs, _ = env.reset(seed=1)
     acts = {a: int(np.flatnonzero(obs[a]["action_mask"] == 0)[0])
             if (obs[a]["action_mask"] == 0).any() else env._index(int(a[-1]))

@@ -1,21 +1,132 @@
-"""Baseline policies for every environment (issue: environments, item 6).
+"""Baseline and saved policies for every environment (issue: environments, item 6; issue 15).
 
-A policy maps (env, observation) to an action. ``fixed:K`` always picks heuristic K; ``sbs``
-picks the single best heuristic, measured on its own generated training cases (never the
-evaluation episodes); ``random`` picks uniformly among the unmasked actions with its own
-seeded generator; ``alg1`` (chair envs) follows seed A Algorithm 1's own ordering where the env
-offers it as ``baseline_action``.
+A policy maps (env, observation) to an action. ``fixed:K`` always plays action K; ``sbs``
+plays the single best heuristic, measured on its own generated training cases of the env's
+profile (never the evaluation episodes); ``random`` picks uniformly among the unmasked actions
+with its own seeded generator; ``alg1`` follows seed A Algorithm 1's own ordering where the
+env offers it as ``baseline_action``; a ``.json`` file is a selector (``train selector``) or a
+per-decision policy (``train per-decision``); a ``.zip`` file an SB3 model (``train rl``).
+
+Before its first episode, :func:`assemblyzoo.training.evaluate.evaluate` checks the policy
+against the env it drives (:meth:`EnvPolicy.check`): a policy whose actions mean nothing
+there raises ``UsageError`` with one line naming the policy, the env and what is valid there.
+
+WH = WingHeuristic-v0, WA = wing_auction_v0, CA = ChairAnytime-v0, CS = chair_assembly_v0,
+WM = wing_mobility_v0:
+
+======================  ==========  ==========  ======  =============  ======
+policy                  WH          WA          CA      CS             WM
+======================  ==========  ==========  ======  =============  ======
+``fixed:K``             K in 0..31  K in 0..31  no (1)  K in 0..1 (2)  no (3)
+``sbs``                 yes         yes         no      no             no
+``random``              yes         yes         yes     yes            yes
+``alg1``                no          no          yes     no (4)         no
+selector ``.json``      yes         no          no      no             no
+per-decision ``.json``  no          yes         no      no             no
+SB3 ``.zip``            (5)         (5)         (5)     (5)            (5)
+======================  ==========  ==========  ======  =============  ======
+
+(1) Its action is a transfer-constraint slot (0 = STOP), not a heuristic or an alternative.
+(2) 0 = always regrasp, 1 + k = always transfer through alternative k, for the k every
+potential transfer of the env's problem has (the chair: k = 0 only).
+(3) Its action is a base-offset index that only the first-to-finish robot may choose.
+(4) Alg. 1 orders transfer constraints, ChairAnytime-v0's action; chair_assembly_v0 has no
+``baseline_action``.
+(5) Only the env it was trained on: the model's observation shape and number of actions must
+be the env's, and the ``evaluation.json`` that ``train rl`` writes beside ``model.zip`` (when
+there) must name that env.
 """
 
 from __future__ import annotations
 
 import functools
+import json
 from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from assemblyzoo.errors import UsageError
+
 Policy = Callable[[Any, Any], Any]
+
+WING_HEURISTIC = "assemblyzoo/WingHeuristic-v0"
+CHAIR_ANYTIME = "assemblyzoo/ChairAnytime-v0"
+#: env name -> the policies valid there (the module docstring's table, as one line each)
+VALID_POLICIES: dict[str, str] = {
+    WING_HEURISTIC: "fixed:0..31, sbs, random, a selector file (.json), an SB3 model (.zip) "
+                    "trained on it",
+    "wing_auction_v0": "fixed:0..31, sbs, random, a per-decision policy file (.json), an SB3 "
+                       "model (.zip) trained on it",
+    CHAIR_ANYTIME: "alg1, random, an SB3 model (.zip) trained on it",
+    "chair_assembly_v0": "fixed:0 (regrasp) or fixed:1 + k (transfer via alternative k), "
+                         "random, an SB3 model (.zip) trained on it",
+    "wing_mobility_v0": "random, an SB3 model (.zip) trained on it",
+}
+#: envs whose action is a SPIA heuristic id (fixed:K and sbs mean a heuristic there)
+HEURISTIC_ENVS = (WING_HEURISTIC, "wing_auction_v0")
+
+
+def env_name(env_id: str) -> str:
+    """The name of ``env_id`` in the table: a Gymnasium id as is, a PettingZoo module by its
+    last component (``assemblyzoo.envs.wing_auction_v0`` -> ``wing_auction_v0``)."""
+    return env_id if "/" in env_id else env_id.rsplit(".", 1)[-1]
+
+
+def _refuse(policy: str, env: str, why: str) -> UsageError:
+    valid = VALID_POLICIES.get(env, "random")
+    return UsageError(f"policy {policy!r} cannot drive {env}: {why}; valid there: {valid}",
+                      hint="see the table in assemblyzoo.training.env_policies (issue 15)")
+
+
+def _action_count(env: Any) -> int:
+    space = (env.action_space(env.possible_agents[0]) if callable(env.action_space)
+             else env.action_space)
+    return int(space.n)
+
+
+def _observation_shape(env: Any) -> tuple[int, ...]:
+    """Shape of the observation a model reads (a Dict's ``"observation"``)."""
+    import gymnasium
+
+    space = (env.observation_space(env.possible_agents[0]) if callable(env.observation_space)
+             else env.observation_space)
+    if isinstance(space, gymnasium.spaces.Dict) and "observation" in space.spaces:
+        space = space["observation"]
+    return tuple(space.shape)
+
+
+@dataclass(frozen=True)
+class EnvPolicy:
+    """A named policy: ``act(env, obs)`` is the action; ``envs`` the env names it may drive
+    (None: any); ``check_env(name, env)`` what else the env must offer (raises UsageError)."""
+
+    name: str
+    act: Policy
+    envs: tuple[str, ...] | None = None
+    why: str = ""
+    check_env: Callable[[str, Any], None] | None = None
+
+    def __call__(self, env: Any, obs: Any) -> Any:
+        return self.act(env, obs)
+
+    def check(self, env_id: str, env: Any) -> None:
+        """UsageError unless this policy's actions mean something on ``env`` (the unwrapped
+        env made from ``env_id``); also computes what it needs from that env (sbs: the
+        profile's single best heuristic) so that no one-off cost falls in a timed loop."""
+        name = env_name(env_id)
+        if self.envs is not None and name not in self.envs:
+            raise _refuse(self.name, name, self.why or f"it drives {', '.join(self.envs)} only")
+        if self.check_env is not None:
+            self.check_env(name, env)
+
+
+def check_policy(policy: Policy, env_id: str, env: Any) -> None:
+    """:meth:`EnvPolicy.check` for a named policy; a plain callable is the caller's own."""
+    if isinstance(policy, EnvPolicy):
+        policy.check(env_id, env)
 
 
 def _mask(obs: Any, env: Any) -> np.ndarray | None:
@@ -36,67 +147,107 @@ def single_best_heuristic(profile: str = "ch5-1", cases: int = 40, seed: int = 1
     return int(np.argmax(means))
 
 
-def make_policy(name: str, seed: int = 0, profile: str = "ch5-1") -> Policy:
-    """The policy called ``name`` (``fixed:K``, ``sbs``, ``random``, ``alg1``)."""
+def _fixed(name: str, k: int) -> EnvPolicy:
+    def check(env: str, unwrapped: Any) -> None:
+        if env == "chair_assembly_v0":
+            transfers = unwrapped.problem.csp.transfers
+            top = min(len(t.alternatives) for t in transfers)
+            if k > top:
+                raise _refuse(name, env, f"alternative {k - 1} is missing at some of the "
+                                         f"{len(transfers)} potential transfers (fixed:0.."
+                                         f"{top} exist at every one)")
+        if not k < _action_count(unwrapped):
+            raise _refuse(name, env, f"{k} is outside its {_action_count(unwrapped)} actions")
+
+    return EnvPolicy(name, lambda env, obs: k, (*HEURISTIC_ENVS, "chair_assembly_v0"),
+                     "its action is not a heuristic id or an alternative", check)
+
+
+def _sbs(profile: str | None) -> EnvPolicy:
+    def chosen(env: Any) -> int:
+        return single_best_heuristic(profile or getattr(env, "profile", "ch5-1"))
+
+    def prepare(name: str, env: Any) -> None:
+        chosen(env)  # generates the training cases now, before any timed loop
+
+    return EnvPolicy("sbs", lambda env, obs: chosen(env), HEURISTIC_ENVS,
+                     "its action is not a SPIA heuristic id", prepare)
+
+
+def _random(seed: int) -> EnvPolicy:
+    rng = np.random.default_rng(seed)
+
+    def random_policy(env: Any, obs: Any) -> int:
+        mask = _mask(obs, env)
+        if mask is None:
+            return int(rng.integers(env.action_space.n))
+        return int(rng.choice(np.flatnonzero(mask)))
+
+    return EnvPolicy("random", random_policy)
+
+
+def _alg1() -> EnvPolicy:
+    def alg1(env: Any, obs: Any) -> Any:
+        base = getattr(env, "baseline_action", None)
+        if base is None:
+            raise ValueError("policy alg1 needs an env with baseline_action() (ChairAnytime-v0)")
+        return base()
+
+    def check(name: str, env: Any) -> None:
+        if not callable(getattr(env, "baseline_action", None)):
+            raise _refuse("alg1", name, f"it has no baseline_action (Alg. 1's own choice; "
+                                        f"{CHAIR_ANYTIME} has)")
+
+    return EnvPolicy("alg1", alg1, check_env=check)
+
+
+def make_policy(name: str, seed: int = 0, profile: str | None = None) -> EnvPolicy:
+    """The policy called ``name`` (``fixed:K``, ``sbs``, ``random``, ``alg1``, a ``.json``
+    policy file or a ``.zip`` SB3 model); ``profile`` is sbs's (None: the env's)."""
     if name.startswith("fixed:"):
-        k = int(name.split(":", 1)[1])
-        if not 0 <= k < 32:
-            raise ValueError(f"fixed heuristic must be in 0..31, got {k}")
-        return lambda env, obs: k
+        text = name.split(":", 1)[1]
+        if not text.isdigit() or not 0 <= int(text) < 32:
+            raise UsageError(f"policy {name!r}: fixed:K needs an integer K in 0..31 (a "
+                             "heuristic id, or 0 / 1 + k on chair_assembly_v0)")
+        return _fixed(name, int(text))
     if name == "sbs":
-        k = single_best_heuristic(profile)
-        return lambda env, obs: k
+        return _sbs(profile)
     if name == "random":
-        rng = np.random.default_rng(seed)
-
-        def random_policy(env: Any, obs: Any) -> int:
-            mask = _mask(obs, env)
-            if mask is None:
-                return int(rng.integers(env.action_space.n))
-            return int(rng.choice(np.flatnonzero(mask)))
-
-        return random_policy
+        return _random(seed)
     if name == "alg1":
-        def alg1(env: Any, obs: Any) -> Any:
-            base = getattr(env, "baseline_action", None)
-            if base is None:
-                raise ValueError("policy alg1 needs an env with baseline_action() (chair envs)")
-            return base()
-
-        return alg1
+        return _alg1()
     if name.endswith(".json"):
         return policy_file(name)
     if name.endswith(".zip"):
         return sb3_file(name)
-    raise ValueError(f"unknown policy {name!r}: use fixed:K, sbs, random, alg1, a policy "
+    raise UsageError(f"unknown policy {name!r}: use fixed:K, sbs, random, alg1, a policy "
                      f"file (.json: `train selector` or `train per-decision`) or an SB3 "
                      f"model (.zip: `train rl`)")
 
 
-def policy_file(path: str) -> Policy:
+def policy_file(path: str) -> EnvPolicy:
     """A JSON policy file, by its ``format``: a selector (``train selector``) on
     WingHeuristic-v0, or a per-decision policy (``train per-decision``) on wing_auction_v0."""
-    import json
-    from pathlib import Path
-
     if not Path(path).is_file():
-        raise ValueError(f"policy file {path} does not exist")
+        raise UsageError(f"policy file {path} does not exist")
     try:
         fmt = json.loads(Path(path).read_text()).get("format")
     except (json.JSONDecodeError, AttributeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"policy file {path} is not a JSON object ({exc})") from None
+        raise UsageError(f"policy file {path} is not a JSON object ({exc})") from None
     if fmt == "assemblyzoo-selector-policy":
         return selector_file(path)
     return per_decision_file(path)
 
 
-def selector_file(path: str) -> Policy:
+def selector_file(path: str) -> EnvPolicy:
     """A selector policy file on WingHeuristic-v0: the heuristic it selects from the case's
     seven characteristic variables (Table 5.3), as ``train selector`` fitted it."""
     from assemblyzoo.envs.wing.features import characteristic_variables
+    from assemblyzoo.policies.features import feature_columns
     from assemblyzoo.policies.persistence import load_policy
 
     selector = load_policy(path)
+    label = f"selector file {path}"
 
     def select(env: Any, obs: Any) -> int:
         case = getattr(env, "case", None)
@@ -104,21 +255,29 @@ def selector_file(path: str) -> Policy:
             raise ValueError("a selector policy file drives assemblyzoo/WingHeuristic-v0 only")
         return int(selector.select(characteristic_variables(case)[None, :])[0])
 
-    return select
+    def check(name: str, env: Any) -> None:
+        n_feat, n = int(selector.n_features_in_), len(feature_columns())
+        if n_feat != n:
+            raise _refuse(label, name, f"it reads {n_feat} features, the env's cases have "
+                                       f"{n} characteristic variables")
+        if int(selector.n_heuristics_) > _action_count(env):
+            raise _refuse(label, name, f"it chooses among {selector.n_heuristics_} heuristics, "
+                                       f"the env has {_action_count(env)}")
+
+    return EnvPolicy(label, select, (WING_HEURISTIC,), "a selector picks one heuristic per "
+                     "case from the case's features (train selector)", check)
 
 
-def sb3_file(path: str) -> Policy:
+def sb3_file(path: str) -> EnvPolicy:
     """An SB3 / sb3-contrib model zip (``train rl``, or the per-decision MaskablePPO of
     ``bench per-decision``): its greedy action on the observation, masked when the env
     gives a mask."""
-    from pathlib import Path
-
     if not Path(path).is_file():
-        raise ValueError(f"model file {path} does not exist")
+        raise UsageError(f"model file {path} does not exist")
     from sb3_contrib import MaskablePPO
     from stable_baselines3 import DQN, PPO
 
-    model = None
+    model: Any = None
     for cls in (MaskablePPO, PPO, DQN):
         try:
             model = cls.load(path, device="cpu")
@@ -126,30 +285,52 @@ def sb3_file(path: str) -> Policy:
         except (KeyError, ValueError, TypeError, AttributeError, RuntimeError):
             continue
     if model is None:
-        raise ValueError(f"{path} is not an SB3 model this version can load")
+        raise UsageError(f"{path} is not an SB3 model this version can load")
     masked = isinstance(model, MaskablePPO)
+    label = f"SB3 model {path}"
+    trained_on = _trained_env(Path(path))
 
     def act(env: Any, obs: Any) -> int:
         x = obs["observation"] if isinstance(obs, dict) else obs
-        kw = {}
+        kw: dict[str, Any] = {}
         mask = _mask(obs, env)
         if masked and mask is not None:
             kw["action_masks"] = mask
         action, _ = model.predict(np.asarray(x), deterministic=True, **kw)
         return int(action)
 
-    return act
+    def check(name: str, env: Any) -> None:
+        if trained_on is not None and trained_on != name:
+            raise _refuse(label, name, f"it was trained on {trained_on} (evaluation.json)")
+        want = (tuple(model.observation_space.shape), int(model.action_space.n))
+        have = (_observation_shape(env), _action_count(env))
+        if want != have:
+            raise _refuse(label, name, f"it was trained on observations of shape {want[0]} "
+                                       f"and {want[1]} actions, the env has {have[0]} and "
+                                       f"{have[1]}")
+
+    return EnvPolicy(label, act, check_env=check)
 
 
-def per_decision_file(path: str) -> Policy:
+def _trained_env(path: Path) -> str | None:
+    """The env ``train rl`` named in the evaluation.json beside its model.zip, if any."""
+    beside = path.with_name("evaluation.json")
+    if path.name != "model.zip" or not beside.is_file():
+        return None
+    try:
+        env = json.loads(beside.read_text()).get("args", {}).get("env")
+    except (json.JSONDecodeError, AttributeError, UnicodeDecodeError):
+        return None
+    return env_name(env) if isinstance(env, str) else None
+
+
+def per_decision_file(path: str) -> EnvPolicy:
     """A per-decision policy file (``assemblyzoo train per-decision``) on ``wing_auction_v0``:
     the acting robot plays the heuristic the policy picks for the auction's next decision."""
-    from pathlib import Path
-
     from assemblyzoo.policies.per_decision import PerDecisionPolicy
 
     if not Path(path).is_file():
-        raise ValueError(f"policy file {path} does not exist")
+        raise UsageError(f"policy file {path} does not exist")
     policy = PerDecisionPolicy.load(path)
 
     def play(env: Any, obs: Any) -> int:
@@ -158,4 +339,6 @@ def per_decision_file(path: str) -> Policy:
             raise ValueError("a per-decision policy file drives wing_auction_v0 only")
         return policy.choose(core.auction)[1]
 
-    return play
+    return EnvPolicy(f"per-decision file {path}", play, ("wing_auction_v0",),
+                     "a per-decision policy picks the heuristic of each SPIA bidding round "
+                     "(train per-decision)")

@@ -351,10 +351,12 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     for name in reused:
         seconds[name] = float(seconds_before.get(name, seconds[name]))
     seconds["total"] = sum(seconds.values())
+    from assemblyzoo.jsonio import write_json_file
+    from assemblyzoo.provenance import stamp
+
+    result = stamp(result)  # the package version and, in a git checkout, the commit
     write_documents(result, out, rendered, tables)
-    tmp = out / "results.json.tmp"
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    tmp.replace(out / "results.json")
+    write_json_file(out / "results.json", result)
     return result
 
 

@@ -6,7 +6,8 @@ iteration's labels computed per chunk of cases on a ``training.backends`` backen
 travels as its ``to_dict`` document) and put back in case order: the same policy whatever the
 backend, workers or completion order. With ``out_dir`` it resumes like a dataset (DESIGN §8):
 ``manifest.json`` first, then each chunk atomically as ``<stage>-LO-HI.npz`` (stage ``sbs`` or
-``itI``; it records its run, stage and roll-in policy) with a ``.sha256`` sidecar.
+``itI``; it records its run, stage and roll-in policy) with a ``.sha256`` sidecar; the manifest
+and part files are ``training.backends.parts``'s, shared with the SPIA dataset (issue 15).
 """
 
 from __future__ import annotations
@@ -38,17 +39,20 @@ from assemblyzoo.policies.per_decision import (
     spia_process,
 )
 from assemblyzoo.training.backends import Backend, LocalBackend
+from assemblyzoo.training.backends.parts import (
+    MANIFEST,
+    ResumeMismatchError,
+    prepare_folder,
+    read_verified,
+    write_part,
+)
 from assemblyzoo.training.datasets.spia_dataset import case_seed
 
 FORMAT = "assemblyzoo-per-decision-train-parts"
 FORMAT_VERSION = 1
 PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
-MANIFEST = "manifest.json"
 Parts = dict[str, NDArray[Any]]  # one chunk's arrays: cases, and eff or x, y, sizes, case_rows
-
-
-class ResumeMismatchError(ValueError):
-    """``resume=True`` on a folder whose manifest is another run's (names the parameter)."""
+__all__ = ["MANIFEST", "PerDecisionTrainArgs", "ResumeMismatchError", "train_per_decision"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,26 +126,17 @@ def _flaw(stage: str, arrays: Parts, lo: int, hi: int) -> str | None:
     return None if ok else "rows of inconsistent sizes"
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def _write_part(path: Path, arrays: Parts, meta: dict[str, Any]) -> None:
     buf, named = io.BytesIO(), dict[str, Any](arrays)  # Any: numpy's stub takes **kw as bool
     np.savez_compressed(buf, meta=np.array(json.dumps(meta, sort_keys=True)), **named)
-    _atomic_write(path, data := buf.getvalue())
-    _atomic_write(path.with_name(path.name + ".sha256"),
-                  f"{hashlib.sha256(data).hexdigest()}  {path.name}\n".encode())
+    write_part(path, buf.getvalue())
 
 
 def _read_part(path: Path, meta: dict[str, Any]) -> tuple[Parts | None, str | None]:
     """(arrays, None) for an intact part of this run, (None, why) for a bad one."""
-    side = path.with_name(path.name + ".sha256")
-    data = path.read_bytes()
-    if not side.exists() or side.read_text().split()[:1] != [hashlib.sha256(data).hexdigest()]:
-        return None, "checksum missing or wrong (truncated or corrupted)"
+    data, why = read_verified(path)
+    if data is None:
+        return None, why
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
@@ -155,25 +150,8 @@ def _read_part(path: Path, meta: dict[str, Any]) -> tuple[Parts | None, str | No
 
 def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
     """Check a resumed run's manifest, or clear the folder's parts and write a new one."""
-    path = parts / MANIFEST
-    if resume and path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            old = None  # unreadable: every parameter differs, the first one is named
-        old = old if isinstance(old, dict) else {}
-        names = {f.name: "--" + f.name.replace("_", "-") for f in fields(PerDecisionTrainArgs)}
-        for key in [*identity, *(k for k in old if k not in identity)]:
-            if old.get(key) != identity.get(key):
-                raise ResumeMismatchError(
-                    f"resume: {names.get(key, key.replace('_', ' '))} is {identity.get(key)} "
-                    f"here but {old.get(key)} in {path}; use another --out or drop --resume")
-        return
-    parts.mkdir(parents=True, exist_ok=True)
-    for f in [f for pattern in (MANIFEST, "*.npz", "*.sha256", "*.tmp")
-              for f in parts.glob(pattern)]:
-        f.unlink()
-    _atomic_write(path, (json.dumps(identity, indent=2) + "\n").encode())
+    names = {f.name: "--" + f.name.replace("_", "-") for f in fields(PerDecisionTrainArgs)}
+    prepare_folder(parts, identity, resume, names, ("*.npz", "*.sha256", "*.tmp"))
 
 
 def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = None,

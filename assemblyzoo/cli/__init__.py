@@ -3,16 +3,25 @@
 Each command lives in its own module with ``configure(parser)`` and ``run(args) -> int``;
 ``COMMANDS`` maps command names to those modules, imported only when the command runs, so that
 ``assemblyzoo --help`` stays fast and light.
+
+The error contract lives here, in :func:`main`: an expected error (bad input, a missing or
+malformed file, an unknown id, an invalid option value, a mismatched resume) prints
+``error: <what, where>`` and at most one ``hint:`` line and exits 2; a check that fails
+(:class:`~assemblyzoo.errors.CheckFailed`) exits 1; Ctrl-C exits 130 and says how to resume;
+anything else is a bug and shows its traceback, as does every error with ``--debug``.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import NoReturn
 
 from assemblyzoo import __version__
+from assemblyzoo.errors import AssemblyZooError, CheckFailed, UsageError
 
 #: name -> (module, one-line help). Add a command by adding a row and a module.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -28,28 +37,166 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("assemblyzoo.cli.report", "rebuild a main job's report with other benches' tables"),
 }
 
+#: optional extras (pyproject ``[project.optional-dependencies]``): top-level module -> extra
+OPTIONAL_MODULES: dict[str, str] = {
+    "ray": "distributed",
+    "stable_baselines3": "rl",
+    "sb3_contrib": "rl",
+    "torch": "rl",
+}
+
+DEBUG_HELP = "show the full traceback of an error (for bug reports)"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the contract's error format: ``error: ...`` and one hint line, no usage
+    block. Subparsers are of the same class (``add_subparsers`` uses the parent's type)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {_one_line(message)}\nhint: see '{self.prog} --help'\n")
+
+
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``(default: X)`` after every option's help, except where there is nothing to say (no
+    default, a flag that is off unless given)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _subparsers(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in dict.fromkeys(action.choices.values()):  # aliases: once each
+                yield child
+                yield from _subparsers(child)
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser: argparse.ArgumentParser = _Parser(
         prog="assemblyzoo",
         description="Multi-robot assembly cells: environments, planners and benchmarks.",
     )
     parser.add_argument("--version", action="version", version=f"assemblyzoo {__version__}")
+    parser.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
         importlib.import_module(module).configure(p)
+    for child in _subparsers(parser):
+        # every command, nested ones (bench NAME, train WHAT) included, shows its defaults,
+        # and takes --debug after the command name too (SUPPRESS: it never resets the global)
+        child.formatter_class = _DefaultsFormatter
+        if not any(isinstance(a, argparse._SubParsersAction) for a in child._actions):
+            child.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                               help=DEBUG_HELP)
     return parser
 
 
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def _message(exc: BaseException) -> str:
+    """What went wrong, on one line, without the exception's class name where it adds
+    nothing (``[Errno 2] No such file or directory: 'x'`` reads ``x: no such file...``)."""
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        return _one_line(f"{exc.filename}: {exc.strerror[0].lower()}{exc.strerror[1:]}")
+    if isinstance(exc, json.JSONDecodeError):
+        return _one_line(f"invalid JSON: {exc}")
+    text = _one_line(exc)
+    if isinstance(exc, KeyError) or not text:
+        return _one_line(f"{type(exc).__name__}: {text}")
+    return text
+
+
+def _missing_extra(exc: ImportError) -> str | None:
+    """The extra that provides the module an ImportError is about, or None."""
+    for err in (exc, exc.__cause__):
+        if isinstance(err, ImportError):
+            root = (err.name or "").partition(".")[0]
+            if root in OPTIONAL_MODULES:
+                return OPTIONAL_MODULES[root]
+            for extra in set(OPTIONAL_MODULES.values()):
+                if f"[{extra}]" in str(err):
+                    return extra
+    return None
+
+
+def _fail(message: str, hint: str | None = None) -> None:
+    message = _one_line(message)
+    if not message.startswith("error:"):
+        message = f"error: {message}"
+    print(message, file=sys.stderr)
+    if hint:
+        print(f"hint: {_one_line(hint)}", file=sys.stderr)
+
+
+#: errors a user can cause with a bad input: printed as ``error:`` lines, exit 2
+EXPECTED_ERRORS: tuple[type[BaseException], ...] = (
+    AssemblyZooError, ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError,
+    PermissionError, FileExistsError, ConnectionError,
+)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run the parsed command under the error contract (module docstring); returns the code."""
+    if getattr(args, "debug", False):
+        return int(importlib.import_module(args._module).run(args) or 0)
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except KeyboardInterrupt:
+        resume = " rerun the same command with --resume to continue" if hasattr(
+            args, "resume") else ""
+        print(f"interrupted;{resume}" if resume else "interrupted", file=sys.stderr)
+        return 130
+    except CheckFailed as exc:
+        _fail(_message(exc))
+        return 1
+    except SystemExit as exc:  # older code: SystemExit("message") is an expected error
+        if exc.code is None or isinstance(exc.code, int):
+            return int(exc.code or 0)
+        _fail(str(exc.code))
+        return 2
+    except UsageError as exc:
+        _fail(_message(exc), exc.hint)
+        return 2
+    except EXPECTED_ERRORS as exc:
+        hint = None
+        if isinstance(exc, ConnectionError) and getattr(args, "address", None) is not None:
+            hint = "start one with 'ray start --head', or drop --address to start a local one"
+        _fail(_message(exc), hint)
+        return 2
+    except ImportError as exc:
+        extra = _missing_extra(exc)
+        if extra is None:
+            raise  # a broken install or a bug, not an optional extra
+        _fail(f"the [{extra}] extra is not installed ({_message(exc)})",
+              f"pip install 'assemblyzoo[{extra}]'")
+        return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` and run the command; returns the exit code (2 for an option argparse
+    refuses). ``--help`` and ``--version`` print and raise ``SystemExit(0)``, as argparse
+    does."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        if exc.code in (0, None):
+            raise
+        return int(exc.code) if isinstance(exc.code, int) else 2
     if args.command is None:
         parser.print_help()
         return 0
-    return int(importlib.import_module(args._module).run(args) or 0)
+    return run_command(args)
+
+
+__all__ = ["COMMANDS", "UsageError", "build_parser", "main", "run_command"]
 
 
 if __name__ == "__main__":  # pragma: no cover

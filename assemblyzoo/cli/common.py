@@ -1,12 +1,16 @@
-"""Helpers shared by CLI commands: JSON output, progress bars."""
+"""Helpers shared by CLI commands: JSON output, progress bars, option types that validate
+values up front (DESIGN §8: a bad value is an ``error:`` line and exit 2 before any work)."""
 
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from assemblyzoo.errors import UsageError
 
 
 def add_json_option(parser: argparse.ArgumentParser) -> None:
@@ -16,17 +20,173 @@ def add_json_option(parser: argparse.ArgumentParser) -> None:
 
 
 def write_json(result: dict[str, Any], target: str | None) -> None:
+    """Write ``result``, stamped with the package version and commit, as strict JSON (NaN as
+    null) to ``target`` (a path, written atomically, or ``-`` for stdout); None: nothing."""
+    from assemblyzoo.jsonio import dumps, write_json_file
+    from assemblyzoo.provenance import stamp
+
     if target is None:
         return
-    text = json.dumps(result, indent=2, sort_keys=False)
+    doc = stamp(result) if isinstance(result, dict) else result
     if target == "-":
-        sys.stdout.write(text + "\n")
+        sys.stdout.write(dumps(doc) + "\n")
     else:
-        path = Path(target)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text + "\n")
+        write_json_file(target, doc)
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:
     """tqdm bars show only on a TTY and without --quiet (DESIGN §8)."""
     return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+# -- option types: argparse turns an ArgumentTypeError into "error: argument --x: <message>"
+
+def _number(text: str, kind: type) -> Any:
+    try:
+        value = kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected {'an integer' if kind is int else 'a number'}, got {text!r}") from None
+    if kind is float and not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def int_at_least(low: int, why: str = "") -> Callable[[str], int]:
+    """An argparse type: an integer >= ``low`` (``why`` says what needs it)."""
+    def parse(text: str) -> int:
+        value = _number(text, int)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}{why}, got {value}")
+        return value
+
+    parse.__name__ = f"int >= {low}"
+    return parse
+
+
+def int_in(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``low..high``."""
+    def parse(text: str) -> int:
+        value = _number(text, int)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
+        return value
+
+    parse.__name__ = f"int in {low}..{high}"
+    return parse
+
+
+def int_list_in(low: int, high: int) -> Callable[[str], list[int]]:
+    """An argparse type: comma-separated integers, each in ``low..high`` (``"1,3,5"``)."""
+    one = int_in(low, high)
+
+    def parse(text: str) -> list[int]:
+        values = [one(part.strip()) for part in text.split(",") if part.strip()]
+        if not values:
+            raise argparse.ArgumentTypeError(f"expected comma-separated integers in "
+                                             f"{low}..{high}, got {text!r}")
+        return values
+
+    parse.__name__ = f"list of int in {low}..{high}"
+    return parse
+
+
+positive_int = int_at_least(1)
+non_negative_int = int_at_least(0)
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = _number(text, float)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {value:g}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """An argparse type: a finite number >= 0."""
+    value = _number(text, float)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value:g}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a share in [0, 1]."""
+    value = _number(text, float)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {value:g}")
+    return value
+
+
+def existing_file(text: str) -> str:
+    """An argparse type: the path of an existing file (returned as given)."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder, not a file")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{text}: no such file")
+    return text
+
+
+def existing_path(text: str) -> str:
+    """An argparse type: an existing file or folder (returned as given)."""
+    if not Path(text).exists():
+        raise argparse.ArgumentTypeError(f"{text}: no such file or folder")
+    return text
+
+
+def profile_set(text: str) -> str:
+    """An argparse type: a failure profile set of seed B (ch4-1..ch4-5, ch5-1, ch5-2)."""
+    from assemblyzoo.envs.wing.failures import PROFILE_SETS
+
+    if text not in PROFILE_SETS:
+        raise argparse.ArgumentTypeError(f"unknown failure profile {text!r}; choose one of "
+                                         f"{', '.join(PROFILE_SETS)}")
+    return text
+
+
+def profile_sets(text: str) -> list[str]:
+    """An argparse type: comma-separated failure profile sets (``"ch4-1,ch4-2"``)."""
+    values = [profile_set(part.strip()) for part in text.split(",") if part.strip()]
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected comma-separated profile sets, got {text!r}")
+    return values
+
+
+# -- checks that involve several options or the environment
+
+def check_backend_options(args: argparse.Namespace) -> None:
+    """``--address`` names a Ray cluster: it needs ``--backend ray``."""
+    if getattr(args, "address", None) is not None and getattr(args, "backend", "local") != "ray":
+        raise UsageError("--address is for the ray backend",
+                         hint="add --backend ray, or drop --address")
+
+
+def open_backend(args: argparse.Namespace, workers: int | None) -> Any:
+    """The backend of ``--backend``/``--address`` with ``workers``; a Ray cluster that cannot
+    be reached, or Ray not installed, is a one-line :class:`UsageError`."""
+    from assemblyzoo.training.backends import make_backend
+
+    check_backend_options(args)
+    try:
+        return make_backend(args.backend, workers, args.address)  # type: ignore[arg-type]
+    except ConnectionError as exc:
+        raise UsageError(f"--address {args.address}: no Ray cluster there ({exc})",
+                         hint="start one with 'ray start --head', or drop --address to start "
+                              "a local one") from exc
+
+
+def check_env_id(env_id: str) -> str:
+    """A registered env: a Gymnasium id or an assemblyzoo PettingZoo module (with or without
+    the ``assemblyzoo.envs.`` prefix)."""
+    import gymnasium
+
+    import assemblyzoo.envs  # noqa: F401  (registers the ids)
+    from assemblyzoo.envs.registration import GYMNASIUM_ENVS, PETTINGZOO_ENVS
+
+    short = env_id.removeprefix("assemblyzoo.envs.")
+    if env_id in gymnasium.registry or f"assemblyzoo.envs.{short}" in PETTINGZOO_ENVS:
+        return env_id
+    known = [*GYMNASIUM_ENVS, *(m.removeprefix("assemblyzoo.envs.") for m in PETTINGZOO_ENVS)]
+    raise UsageError(f"--env: unknown env {env_id!r}", hint=f"choose one of {', '.join(known)}")

@@ -1,32 +1,74 @@
-"""``assemblyzoo dataset spia``: write a SPIA dataset (Parquet) for heuristic selection."""
+"""``assemblyzoo dataset spia``: write a SPIA dataset (Parquet) for heuristic selection.
+
+The one dataset pipeline (``training.backends.dataset.generate_dataset``, issue 15 item 1) on
+the local or Ray backend. Bad options and a mismatched ``--resume`` raise ``UsageError``
+(``error: ...``, exit 2, from ``cli.main``); each part recomputed or file ignored on resume is a
+``warning:`` line on stderr; Ctrl-C says how many cases are safe and exits 130.
+"""
 
 from __future__ import annotations
 
 import argparse
-
-from assemblyzoo.cli.common import progress_enabled
+import sys
+from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", choices=["spia"], help="the dataset to generate")
-    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"])
-    parser.add_argument("--cases", type=int, default=1000)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
+                        help="failure profile set of the cases (seed B Table 5.1)")
+    parser.add_argument("--cases", type=int, default=1000, help="leftover cases (rows)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="dataset seed: case i uses case_seed(seed, i)")
     parser.add_argument("--out", required=True, help="the Parquet file to write")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes")
+    parser.add_argument("--backend", default="local", choices=["local", "ray"],
+                        help="where the chunks run: local processes or a Ray cluster")
+    parser.add_argument("--address", default=None,
+                        help="a running Ray cluster (with --backend ray; default: a local one)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="worker processes (local) or CPUs of a local Ray cluster")
     parser.add_argument("--resume", action="store_true",
-                        help="continue an interrupted run from its finished chunks")
-    parser.add_argument("--quiet", action="store_true")
+                        help="continue an interrupted run of the same options from its parts")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
 
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from assemblyzoo.training.datasets.spia_dataset import generate
+    from assemblyzoo.cli.common import progress_enabled
+    from assemblyzoo.errors import UsageError
+    from assemblyzoo.training.backends import make_backend
+    from assemblyzoo.training.backends.dataset import PartIssue, generate_dataset, parts_folder
 
-    with tqdm(total=args.cases, disable=not progress_enabled(args), desc="spia dataset") as bar:
-        frame = generate(args.profile, args.cases, args.seed, args.out, args.workers,
-                         args.resume, bar.update)
+    if args.cases < 1:
+        raise UsageError(f"--cases must be >= 1, got {args.cases}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address is for the ray backend", hint="add --backend ray")
+    if Path(args.out).is_dir():
+        raise UsageError(f"--out {args.out} is a folder", hint="name the Parquet file to write")
+    backend = make_backend(args.backend, args.workers, args.address)  # ray: an extra
+    parts, done = parts_folder(args.out), [0]
+
+    def tick(n: int) -> None:
+        done[0] += n
+        bar.update(n)
+
+    def warn(issue: PartIssue) -> None:
+        tqdm.write(f"warning: {issue}", file=sys.stderr)
+
+    try:
+        with tqdm(total=args.cases, disable=not progress_enabled(args),
+                  desc="spia dataset") as bar:
+            frame = generate_dataset(args.profile, args.cases, args.seed, args.out, backend,
+                                     args.resume, tick, on_issue=warn)
+    except KeyboardInterrupt:
+        print(f"interrupted: {done[0]} of {args.cases} cases done in {parts}; rerun the same "
+              f"command with --resume", file=sys.stderr)
+        return 130
+    finally:
+        backend.close()
     if not args.quiet:
         print(f"{len(frame)} cases -> {args.out}")
     return 0

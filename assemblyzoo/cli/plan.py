@@ -10,15 +10,33 @@ from __future__ import annotations
 import argparse
 import time
 
-from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    positive_float,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
+from assemblyzoo.errors import UsageError
+
+
+def task_name(text: str) -> str:
+    """An argparse type: ``chair``, ``stairs-N`` or ``grid-N`` (``grid-NxN``)."""
+    from assemblyzoo.envs.chair.geometry import task_by_name
+
+    try:
+        task_by_name(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("task", help="chair, stairs-N or grid-N")
+    parser.add_argument("task", type=task_name, help="chair, stairs-N or grid-N")
     parser.add_argument("--seed", type=int, default=0, help="planner seed (Alg. 1 run)")
-    parser.add_argument("--budget", type=int, default=2_000_000,
+    parser.add_argument("--budget", type=positive_int, default=2_000_000,
                         help="work budget: assignments + min-conflicts steps")
-    parser.add_argument("--time-limit", type=float, default=None,
+    parser.add_argument("--time-limit", type=positive_float, default=None,
                         help="also stop after this many wall-clock seconds")
     parser.add_argument("--method", choices=("min-conflicts", "backtracking"),
                         default="min-conflicts", help="local search of Alg. 1 line 9")
@@ -55,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"{curve[-1]['seconds']:8.3f} s  {report.regrasps:3d} regrasps  "
                   f"work {report.stats.work}")
     if best is None:
-        raise SystemExit("no plan within the budget")
+        raise UsageError(f"{args.task}: no plan within --budget {args.budget}",
+                         hint="raise --budget or --time-limit")
     n_robots = len(task.robot_homes)
     summary = {"task": task.name, "seed": args.seed, "method": args.method,
                "budget": args.budget, "regrasps": best.regrasps,

@@ -12,29 +12,48 @@ import argparse
 import json
 from pathlib import Path
 
+from assemblyzoo.cli.common import existing_path
+from assemblyzoo.errors import UsageError
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--run", default="runs/main", help="the main job's run folder")
     parser.add_argument("--from", dest="bench_sources", action="append", default=None,
-                        metavar="PATH", help="benchmark JSON file or folder (repeatable; "
-                                             "default: the run folder's parent)")
+                        type=existing_path, metavar="PATH",
+                        help="benchmark JSON file or folder (repeatable; default: the run "
+                             "folder's parent)")
     parser.add_argument("--no-render", action="store_true", help="skip the MuJoCo picture")
     parser.add_argument("--quiet", action="store_true", help="print nothing")
 
 
+def load_result(folder: Path) -> dict:
+    """The main job's ``results.json`` in ``folder``, checked before anything is redrawn."""
+    path = folder / "results.json"
+    hint = f"run 'assemblyzoo run --out {folder}' first"
+    if not folder.is_dir():
+        raise UsageError(f"--run {folder}: no such run folder", hint=hint)
+    if not path.is_file():
+        raise UsageError(f"{path} not found", hint=hint)
+    if not (folder / "dataset.parquet").is_file():
+        raise UsageError(f"{folder / 'dataset.parquet'} not found: the run is incomplete",
+                         hint=f"finish it with 'assemblyzoo run --out {folder} --resume'")
+    try:
+        result = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"{path} is not valid JSON ({exc})", hint=hint) from None
+    if not isinstance(result, dict) or result.get("job") != "main":
+        raise UsageError(f'{path} is not a main-job result (no "job": "main")', hint=hint)
+    return result
+
+
 def run(args: argparse.Namespace) -> int:
+    folder = Path(args.run)
+    result = load_result(folder)
     import pandas as pd
 
     from assemblyzoo.training.main_job import headline
     from assemblyzoo.training.report import bench_tables, draw_figures, write_documents
 
-    folder = Path(args.run)
-    path = folder / "results.json"
-    if not path.exists():
-        raise SystemExit(f"{path} not found: run 'assemblyzoo run --out {folder}' first")
-    result = json.loads(path.read_text())
-    if result.get("job") != "main":
-        raise SystemExit(f"{path} is not a main-job result (no \"job\": \"main\")")
     frame = pd.read_parquet(folder / "dataset.parquet")
     result["headline"] = headline(result)  # a result of an older version reads the same
     rendered = draw_figures(result, frame, folder / "figures", render=not args.no_render)

@@ -1,10 +1,16 @@
-"""``assemblyzoo schedule wing``: write one wing schedule file (DESIGN §8)."""
+"""``assemblyzoo schedule wing``: write one wing schedule file (DESIGN §8).
+
+The file's format is documented in ``envs/wing/export.py`` (``assemblyzoo.wing_schedule/2``):
+each robot's intervals cover [0, makespan]; strict JSON, null where a metric is undefined.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 from pathlib import Path
+
+from assemblyzoo.errors import UsageError
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -13,10 +19,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cell-file", default=None,
                         help="a custom wing cell JSON file instead of the mock wing")
     parser.add_argument("--profile", default="ch4-1", help="failure profile set")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the failure instance (which robots fail, and when)")
     parser.add_argument("--method", default="two-stage",
                         choices=["two-stage", "no-optimisation", "greedy", "spia", "rollout",
-                                 "optimum"])
+                                 "optimum"],
+                        help="the scheduler of the leftover stage (seed B Ch. 3-5; rollout "
+                             "and optimum: issue 14)")
     parser.add_argument("--heuristic", type=int, default=27,
                         help="SPIA heuristic id 0..31 (with --method spia)")
     parser.add_argument("--base", type=int, default=5,
@@ -47,15 +56,15 @@ def run(args: argparse.Namespace) -> int:
     failures = sample_failures(args.profile, cell.n_robots, np.random.default_rng(args.seed))
     if args.method == "spia":
         if not 0 <= args.heuristic < 32:
-            raise SystemExit(f"--heuristic must be in 0..31, got {args.heuristic}")
+            raise UsageError(f"--heuristic must be in 0..31, got {args.heuristic}")
         sched = run_spia(plan, failures, args.heuristic)
     elif args.method == "rollout":
         if not 0 <= args.base < 32:
-            raise SystemExit(f"--base must be in 0..31, got {args.base}")
+            raise UsageError(f"--base must be in 0..31, got {args.base}")
         sched = run_rollout(plan, failures, args.base)
     elif args.method == "optimum":
         if not args.time_limit > 0:
-            raise SystemExit(f"--time-limit must be positive, got {args.time_limit}")
+            raise UsageError(f"--time-limit must be positive, got {args.time_limit}")
         sched = run_optimum(plan, failures, args.time_limit)
     else:
         sched = run_case(plan, failures, args.method)
@@ -69,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
                                             if args.method == "rollout" else {})})
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(doc, indent=1) + "\n")
+    out.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
     print(f"{args.method}: efficiency {sched.efficiency:.2%}, makespan {sched.makespan:.0f} s, "
           f"{len(doc['tasks'])} tasks -> {out}")
     return 0

@@ -6,20 +6,28 @@ from __future__ import annotations
 
 import argparse
 
+from assemblyzoo.cli.common import (
+    existing_file,
+    non_negative_float,
+    non_negative_int,
+    positive_int,
+)
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="what", metavar="WHAT", required=True)
     p = sub.add_parser("selector", help="a heuristic selector from a SPIA dataset (Parquet)",
                        description="Fit a selector on every case of the dataset and write it "
                                    "as a JSON policy file.")
-    p.add_argument("--data", required=True, help="the dataset (Parquet, from `dataset spia`)")
+    p.add_argument("--data", type=existing_file, required=True,
+                   help="the dataset (Parquet, from `dataset spia`)")
     p.add_argument("--method", default="forest",
                    choices=["kmeans", "axis", "forest", "kmeans_relative", "axis_relative",
-                            "sbs", "random"])
+                            "sbs", "random"], help="the selector (seed B §5.4.2; DESIGN §7)")
     p.add_argument("--out", required=True, help="the policy file to write (JSON)")
-    p.add_argument("--lambda", dest="lam", type=float, default=None,
-                   help="STLSQ sparsity for the dominant modes (default: chosen by the sweep)")
-    p.add_argument("--n-clusters", type=int, default=4, help="k-means clusters")
+    p.add_argument("--lambda", dest="lam", type=non_negative_float, default=None,
+                   help="STLSQ sparsity for the dominant modes (None: chosen by the sweep)")
+    p.add_argument("--n-clusters", type=positive_int, default=4, help="k-means clusters")
     p.add_argument("--seed", type=int, default=0, help="random_state of the selector")
     p.add_argument("--json", metavar="PATH|-", default=None,
                    help="write a summary (method, n_cases, train efficiency) to PATH or '-'")
@@ -28,34 +36,42 @@ def configure(parser: argparse.ArgumentParser) -> None:
                        description="Train the per-decision heuristic policy of issue 14 on "
                                    "seeded leftover cases and write it as a JSON file.")
     q.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
-                   help="failure profile set (default %(default)s)")
-    q.add_argument("--cases", type=int, default=200, help="training cases (default %(default)s)")
-    q.add_argument("--first-case", type=int, default=200,
+                   help="failure profile set")
+    q.add_argument("--cases", type=positive_int, default=200, help="training cases")
+    q.add_argument("--first-case", type=non_negative_int, default=200,
                    help="index of the first training case; keep the held-out cases 0..N-1 of "
-                        "`bench per-decision` out (default %(default)s)")
-    q.add_argument("--seed", type=int, default=0, help="dataset seed (default %(default)s)")
-    q.add_argument("--iterations", type=int, default=3, help="DAgger iterations")
+                        "`bench per-decision` out")
+    q.add_argument("--seed", type=int, default=0, help="dataset seed")
+    q.add_argument("--iterations", type=positive_int, default=3, help="DAgger iterations")
     q.add_argument("--out", required=True,
                    help="the policy file to write (JSON); finished parts wait in OUT.parts/")
-    q.add_argument("--workers", type=int, default=1,
-                   help="local processes, or CPUs of a fresh local Ray cluster (default 1)")
+    q.add_argument("--workers", type=positive_int, default=1,
+                   help="local processes, or CPUs of a fresh local Ray cluster")
     q.add_argument("--backend", default="local", choices=["local", "ray"],
-                   help="where the expert labels are computed (default %(default)s)")
+                   help="where the expert labels are computed")
     q.add_argument("--address", default=None,
-                   help="Ray cluster address (e.g. auto); default: start a local one")
-    q.add_argument("--chunk", type=int, default=10,
-                   help="cases per task and per part file (default %(default)s)")
+                   help="Ray cluster address (e.g. auto; needs --backend ray); default: start "
+                        "a local one")
+    q.add_argument("--chunk", type=positive_int, default=10,
+                   help="cases per task and per part file")
     q.add_argument("--resume", action="store_true",
                    help="continue an interrupted run from the finished parts in OUT.parts/")
-    q.add_argument("--rl-out", default=None, metavar="PATH.zip",
+    q.add_argument("--rl-out", type=zip_path, default=None, metavar="PATH.zip",
                    help="also train MaskablePPO on wing_auction_v0, warm-started by cloning "
                         "the DAgger policy, on the same cases, and save it there (SB3 zip)")
-    q.add_argument("--rl-steps", type=int, default=40_000,
-                   help="MaskablePPO timesteps with --rl-out (default %(default)s)")
+    q.add_argument("--rl-steps", type=positive_int, default=40_000,
+                   help="MaskablePPO timesteps with --rl-out")
     q.add_argument("--json", metavar="PATH|-", default=None, help="write a training summary")
     from assemblyzoo.training.rl import add_parser as add_rl_parser
 
     add_rl_parser(sub)
+
+
+def zip_path(text: str) -> str:
+    """An argparse type: a path ending in ``.zip`` (SB3 saves models as zip files)."""
+    if not text.endswith(".zip"):
+        raise argparse.ArgumentTypeError(f"expected a PATH.zip, got {text!r}")
+    return text
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,47 +114,36 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _train_per_decision(args: argparse.Namespace) -> int:
-    """``train per-decision`` over ``training.per_decision_train`` (issue 14 item 5)."""
+    """``train per-decision`` over ``training.per_decision_train`` (issue 14 item 5). Bad
+    options fail in argparse; a mismatched ``--resume`` is a ``UsageError`` (exit 2) and Ctrl-C
+    exits 130 with the finished parts kept (``assemblyzoo.cli.main``)."""
     import sys
 
     from tqdm import tqdm
 
-    from assemblyzoo.cli.common import progress_enabled, write_json
-    from assemblyzoo.training.backends import make_backend
-    from assemblyzoo.training.backends.dataset import parts_folder
-    from assemblyzoo.training.per_decision_train import (
-        PerDecisionTrainArgs,
-        ResumeMismatchError,
-        train_per_decision,
+    from assemblyzoo.cli.common import (
+        check_backend_options,
+        open_backend,
+        progress_enabled,
+        write_json,
     )
+    from assemblyzoo.training.backends.dataset import parts_folder
+    from assemblyzoo.training.per_decision_train import PerDecisionTrainArgs, train_per_decision
 
-    if args.cases < 1 or args.iterations < 1 or args.first_case < 0:
-        raise SystemExit("error: --cases and --iterations must be >= 1, --first-case >= 0")
-    if args.workers < 1 or args.chunk < 1:
-        raise SystemExit(f"error: --workers and --chunk must be >= 1, got {args.workers} and "
-                         f"{args.chunk}")
-    if args.address is not None and args.backend != "ray":
-        raise SystemExit("error: --address needs --backend ray")
-    if args.rl_steps < 0 or (args.rl_out is not None and not args.rl_out.endswith(".zip")):
-        raise SystemExit("error: --rl-steps must be >= 0 and --rl-out a PATH.zip")
+    check_backend_options(args)
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.cases,
                                first_case=args.first_case, seed=args.seed,
                                iterations=args.iterations, chunk=args.chunk)
     parts = parts_folder(args.out)
-    try:
-        backend = make_backend(args.backend, args.workers, args.address)
-    except ImportError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    backend = open_backend(args, args.workers)
     try:
         with tqdm(total=args.cases * (args.iterations + 1), disable=not progress_enabled(args),
                   desc="per-decision labels", unit="case") as bar:
             policy, summary = train_per_decision(job, backend, parts, args.resume,
                                                  bar.update, policy_path=args.out)
-    except ResumeMismatchError as exc:
-        raise SystemExit(f"error: {exc}") from None
     except KeyboardInterrupt:
-        print(f"interrupted; finished parts are in {parts}/: rerun with --resume to continue",
-              file=sys.stderr)
+        print(f"interrupted; finished parts are in {parts}/: rerun the same command with "
+              f"--resume to continue", file=sys.stderr)
         return 130
     finally:
         backend.close()

@@ -9,7 +9,7 @@ import gymnasium
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.actions import check_action
+from assemblyzoo.envs.actions import check_action, ended_error
 from assemblyzoo.envs.chair.assembly_core import (
     STOP,
     AnytimeCore,
@@ -91,7 +91,8 @@ class ChairAnytimeEnv(gymnasium.Env):
     ## Episode End
     Terminated on STOP, when every transfer is kept, when no constraint is left to try
     (Alg. 1's prioritised phase is exhausted) or when ``budget`` work units are spent;
-    truncated after ``max_steps`` steps.
+    truncated after ``max_steps`` steps. A step after either raises ``EpisodeEndedError``:
+    call ``reset()``.
 
     ## Arguments
     ``problem`` ("chair" | "stairs-N" | "grid-N"), ``budget`` (work units for the episode,
@@ -107,6 +108,9 @@ class ChairAnytimeEnv(gymnasium.Env):
 
     ## Version History
     * v0: initial version.
+    * v0, revised (issue 15; kept as v0 since nothing was released): a step after the
+      truncation raises ``EpisodeEndedError`` as one after the termination did
+      (``RuntimeError``, of which it is a subclass).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 2}
@@ -139,6 +143,7 @@ class ChairAnytimeEnv(gymnasium.Env):
             if dict_observation else box
         self.action_space = gymnasium.spaces.Discrete(1 + choice_slots)
         self.core: AnytimeCore | None = None
+        self._ended = False
         self._scene = None
 
     def _obs(self) -> np.ndarray | dict[str, np.ndarray]:
@@ -160,7 +165,7 @@ class ChairAnytimeEnv(gymnasium.Env):
         self.core = AnytimeCore.new(self.problem, self._plan_seed, budget=self.budget,
                                     method=self.method,
                                     steps_per_variable=self.steps_per_variable)
-        self._steps = 0
+        self._steps, self._ended = 0, False
         self._charged = (0, 0)  # regrasps and work already in rewards
         info = self._info(dict.fromkeys(TERMS, 0.0), {"action": "reset", "status": "none",
                                                       "h": -1, "step_work": 0})
@@ -185,9 +190,9 @@ class ChairAnytimeEnv(gymnasium.Env):
                                          dict[str, Any]]:
         if self.core is None:
             raise RuntimeError("call reset() before step()")
+        if self._ended or self.core.done:
+            raise ended_error("assemblyzoo/ChairAnytime-v0")
         a = check_action(action, 1 + self.choice_slots)
-        if self.core.done:
-            raise RuntimeError("the episode has ended: call reset()")
         invalid = 0
         result: dict[str, Any] = {"action": "stop", "status": "none", "h": -1, "step_work": 0}
         if not self.core.action_mask(self.choice_slots)[a]:
@@ -212,6 +217,7 @@ class ChairAnytimeEnv(gymnasium.Env):
         reward = terms["reward_regrasp"] + terms["reward_planning"] + terms["reward_invalid"]
         terminated = self.core.done
         truncated = not terminated and self._steps >= self.max_steps
+        self._ended = terminated or truncated
         obs = self._obs()
         if self.render_mode == "ansi":
             self.render()

@@ -25,6 +25,7 @@ from assemblyzoo.envs.chair.grasps import PARK_RADIUS, grasp_frame
 from assemblyzoo.envs.chair.problem import GraspProblem, assign_robots
 from assemblyzoo.envs.chair.scene import GRIPPER_BODIES, HOLD_OPENING, chair_scene_spec
 from assemblyzoo.envs.rendering import mujoco
+from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.csp.model import satisfied_transfers
 
 PLAN_FORMAT = "assemblyzoo-grasp-plan-1"
@@ -107,7 +108,16 @@ def export_plan(problem: GraspProblem, plan: NDArray[np.int64], n_robots: int,
 
 def verify_operation(op: dict[str, Any], tol: float = 1e-5) -> list[str]:
     """Problems of one exported operation: contacts other than a gripper on its own grasped
-    part, and tcp poses away from the claimed grasp. Empty when the operation is sound."""
+    part, and tcp poses away from the claimed grasp. Empty when the operation is sound.
+
+    The MJCF comes from a file someone hands in: it is compiled only when self-contained (no
+    include, plugin or file reference; else :class:`~assemblyzoo.errors.ScenarioError`)."""
+    from assemblyzoo.validation import reject_mjcf_file_references
+
+    where = f"operation {op.get('name', '?')!r}"
+    if not isinstance(op.get("mjcf"), str):
+        raise ScenarioError(f"{where}: 'mjcf' must be a string of MJCF")
+    reject_mjcf_file_references(op["mjcf"], where)
     model = mujoco.MjModel.from_xml_string(op["mjcf"])
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("plan").id)

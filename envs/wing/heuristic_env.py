@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from assemblyzoo.envs.actions import check_action
+from assemblyzoo.envs.actions import check_action, ended_error
 from assemblyzoo.envs.wing.auction_core import FEATURE_SCALE, OBS_HIGH
 from assemblyzoo.envs.wing.features import characteristic_variables
 from assemblyzoo.envs.wing.spia_case import LeftoverCase, efficiency_eq_5_3, generate_case
@@ -37,7 +37,7 @@ class WingHeuristicEnv(gymnasium.Env):
     A case drawn with ``self.np_random`` on ``reset(seed)``.
 
     ## Episode End
-    After one step (terminated).
+    After one step (terminated). A second step raises ``EpisodeEndedError``: call ``reset()``.
 
     ## Arguments
     ``profile`` ("ch5-1" | "ch5-2"), ``coa``, ``efficiency_weight``, ``all_efficiencies``
@@ -49,6 +49,9 @@ class WingHeuristicEnv(gymnasium.Env):
 
     ## Version History
     * v0: initial version.
+    * v0, revised (issue 15; kept as v0 since nothing was released): a step after the
+      episode's one step raises ``EpisodeEndedError`` (it paid every further heuristic's
+      reward on the same case).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 1}
@@ -70,6 +73,7 @@ class WingHeuristicEnv(gymnasium.Env):
         self._scene: Any = None
         self._all: np.ndarray | None = None
         self._last: dict[str, Any] = {}
+        self._ended = False
 
     @property
     def case(self) -> LeftoverCase:
@@ -90,6 +94,7 @@ class WingHeuristicEnv(gymnasium.Env):
         self._all = None
         self._targets = [None] * self.case.problem.n_robots
         self._last = {"case_seed": case_seed}
+        self._ended = False
         return self._obs(), dict(self._last)
 
     def efficiencies(self) -> np.ndarray:
@@ -117,15 +122,16 @@ class WingHeuristicEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._case is None:
             raise RuntimeError("call reset() before step()")
-        action = check_action(action, N_HEURISTICS)
-        k = int(action)
+        if self._ended:
+            raise ended_error("assemblyzoo/WingHeuristic-v0")
+        k = check_action(action, N_HEURISTICS)
         eff = float(self.efficiencies()[k]) if self.all_efficiencies else self._efficiency(k)
         reward = self.efficiency_weight * eff
         info: dict[str, Any] = {**self._last, "heuristic_id": k, "efficiency": eff,
                                 "reward_efficiency": reward}
         if self.all_efficiencies:
             info["efficiencies"] = self.efficiencies().copy()
-        self._last = info
+        self._last, self._ended = info, True
         if self.render_mode == "rgb_array":
             self._targets = self._last_tasks(k)
         return self._obs(), reward, True, False, info

@@ -1,6 +1,15 @@
-"""Schedule efficiency metrics of seed B: eq. 3.4 (two-stage) and eq. 5.3 (tool switching)."""
+"""Schedule efficiency metrics of seed B: eq. 3.4 (two-stage) and eq. 5.3 (tool switching).
+
+Both are ratios of work to elapsed robot time. DECISION: where there is no time to divide by
+(a leftover stage without tasks, as on a custom cell whose failures skip nothing and which
+relegates no hole; a cell without work) the ratio 0/0 is undefined and the value is NaN — not
+1.0, which would count an empty stage as a perfect one in averages over cases; exported
+schedule files and ``--json`` write it as null.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -15,7 +24,10 @@ def two_stage_efficiency(total_service_time: float, repair_time: ArrayLike,
     """
     repair = np.asarray(repair_time, dtype=float)
     finish = np.asarray(finish_time, dtype=float)
-    return float((total_service_time + repair.sum()) / (len(finish) * finish.max()))
+    denominator = len(finish) * float(finish.max()) if len(finish) else 0.0
+    if denominator <= 0.0:
+        return math.nan  # no work at all: undefined (module docstring)
+    return float((total_service_time + repair.sum()) / denominator)
 
 
 def ideal_tool_changes(required_tools: ArrayLike, n_robots: int) -> int:
@@ -34,8 +46,14 @@ def ideal_tool_changes(required_tools: ArrayLike, n_robots: int) -> int:
 
 def tool_switch_efficiency(task_times: ArrayLike, tool_change_time: float, n_ideal_changes: int,
                            robot_task_time: ArrayLike, robot_tool_changes: ArrayLike) -> float:
-    """Seed B eq. 5.3: (sum t_task,k + t_ts n*_ts) / (m max_j (t_tasks,j + t_ts n_ts,j))."""
+    """Seed B eq. 5.3: (sum t_task,k + t_ts n*_ts) / (m max_j (t_tasks,j + t_ts n_ts,j)).
+
+    NaN when the denominator is 0 — an empty leftover stage (module docstring).
+    """
     busy = np.asarray(robot_task_time, dtype=float)
     changes = np.asarray(robot_tool_changes, dtype=float)
     num = float(np.sum(task_times)) + tool_change_time * n_ideal_changes
-    return num / (len(busy) * float(np.max(busy + tool_change_time * changes)))
+    longest = float(np.max(busy + tool_change_time * changes)) if len(busy) else 0.0
+    if longest <= 0.0:
+        return math.nan
+    return num / (len(busy) * longest)

@@ -1,9 +1,17 @@
 """One wing case end to end: the two-stage method, the same without the market optimiser,
 the greedy baseline of seed B §3.4, SPIA (Ch. 5) and the exact leftover oracle, each as a
-``WingSchedule`` of robot timelines."""
+``WingSchedule`` of robot timelines.
+
+A ``WingSchedule``'s timelines hold what each scheduler planned and may leave gaps (before the
+leftover stage, after a robot's last task); ``explicit_timelines`` fills every gap with an
+``IDLE`` interval that says where the robot is, so that each robot's intervals cover
+[0, makespan] — what the exported file holds (``export.py``) and what separation is checked
+on.
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -24,13 +32,24 @@ from assemblyzoo.planners.scheduling.deconflict import deconflict_sequences
 from assemblyzoo.planners.scheduling.greedy import greedy_simulate, nearest_neighbour_order
 from assemblyzoo.planners.scheduling.leftover import initial_leftover_schedule
 from assemblyzoo.planners.scheduling.market import Market, market_optimise
-from assemblyzoo.planners.scheduling.timeline import REPAIR, TASK, WAIT, Timeline
+from assemblyzoo.planners.scheduling.timeline import (
+    KIND_NAMES,
+    OVERLAP_EPS,
+    REPAIR,
+    TASK,
+    WAIT,
+    Timeline,
+)
 
 if TYPE_CHECKING:
     from assemblyzoo.envs.wing.spia_case import LeftoverCase
 
 METHODS: tuple[str, ...] = ("two-stage", "no-optimisation", "greedy")
 CITY_ID_BASE = 100_000  # task id of city c is CITY_ID_BASE + c; a nominal task's id is its hole id
+#: Kind of the intervals ``explicit_timelines`` adds, next to timeline.py's TASK .. REPAIR
+#: (which holds the kinds the schedulers produce; an idle robot is none of those).
+IDLE = 4
+KIND_NAMES_EXPLICIT: tuple[str, ...] = (*KIND_NAMES, "idle")
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +64,47 @@ class WingSchedule:
     efficiency: float
     makespan: float  # s
     stats: dict[str, float] = field(default_factory=dict)
+
+
+def explicit_timelines(sched: WingSchedule) -> tuple[Timeline, ...]:
+    """Each robot's timeline with its gaps filled by ``IDLE`` intervals: [0, makespan] covered.
+
+    Where an idle robot is (DECISION, seed B §3.2.2 Fig. 3.3, §3.2.3, §3.3.1):
+
+    - before its first interval and after its last one (to the schedule's makespan), and
+      between its nominal-stage work and the start of the leftover stage: out of the way (NaN
+      position, occupying nothing). Fig. 3.3: robots that have finished their partitions "have
+      moved out of the way"; leftovers are executed "after the nominal schedule is completed"
+      (§3.2.3) and every leftover scheduler here plans each robot entering the cell from that
+      instant (pulled-out waits until its first leftover task; the greedy's simulation does not
+      count a robot without remaining work as an obstacle). A checker that left such a robot
+      standing at its last hole would find conflicts no scheduler planned for.
+    - any other gap: where its previous interval was (a robot standing still between two tasks
+      stays at its hole; after a pulled-out interval it stays out). The methods here leave no
+      such gap; the rule is there so that none can go unstated.
+    """
+    t_l, makespan = sched.leftover_start, sched.makespan
+    out = []
+    for t in sched.timelines:
+        rows: list[tuple[float, float, float, float, float, int, int]] = []
+        cur, here = 0.0, (np.nan, np.nan, 0.0)
+        for k in range(len(t)):
+            s, e = float(t.start[k]), float(t.end[k])
+            if s > cur + OVERLAP_EPS:
+                between = cur <= t_l + OVERLAP_EPS and s >= t_l - OVERLAP_EPS
+                where = (np.nan, np.nan, 0.0) if k == 0 or between else here
+                rows.append((cur, s, *where, IDLE, -1))
+            # a NaN x is "out" (timeline.py); its y and radius are not a position
+            here = ((np.nan, np.nan, 0.0) if math.isnan(t.x[k])
+                    else (float(t.x[k]), float(t.y[k]), float(t.radius[k])))
+            rows.append((s, e, *here, int(t.kind[k]), int(t.task[k])))
+            cur = max(cur, e)
+        if makespan > cur + OVERLAP_EPS:
+            rows.append((cur, makespan, np.nan, np.nan, 0.0, IDLE, -1))
+        a = np.array(rows, dtype=np.float64).reshape(-1, 7)
+        out.append(Timeline(a[:, 0].copy(), a[:, 1].copy(), a[:, 2].copy(), a[:, 3].copy(),
+                            a[:, 4].copy(), a[:, 5].astype(np.int8), a[:, 6].astype(np.int64)))
+    return tuple(out)
 
 
 def _city_timeline(cities: Cities, seq: list[int], start: NDArray[np.float64], t0: float
@@ -135,6 +195,17 @@ def _events_timeline(events: NDArray[np.float64], k: int) -> Timeline:
                     e[:, 1].astype(np.int8), np.full(len(e), -1, np.int64))
 
 
+def _parked_radius(t: Timeline) -> Timeline:
+    """A wait the greedy spends parked at a city occupies that city's disc, as the simulation
+    counted it (``greedy_simulate`` commits the parked radius), not the radius 0 of its event
+    rows."""
+    radius = t.radius.copy()
+    for k in np.flatnonzero((t.kind == WAIT) & ~np.isnan(t.x)):
+        if k > 0 and t.x[k] == t.x[k - 1] and t.y[k] == t.y[k - 1]:
+            radius[k] = radius[k - 1]
+    return Timeline(t.start, t.end, t.x, t.y, radius, t.kind, t.task)
+
+
 def run_greedy(plan: NominalPlan, failures: FailureInstance) -> WingSchedule:
     """Seed B §3.4's greedy baseline: same partitions, starts and leftover partitioning,
     nearest-neighbour sequencing, wait gaps instead of collisions."""
@@ -185,7 +256,8 @@ def run_greedy(plan: NominalPlan, failures: FailureInstance) -> WingSchedule:
                         CITY_ID_BASE + order)
         merged = Timeline.concat([task, _events_timeline(l_events, k)])
         o = np.argsort(merged.start, kind="stable")
-        leftover.append(Timeline(*(getattr(merged, f)[o] for f in Timeline.__slots__)))
+        leftover.append(_parked_radius(Timeline(*(getattr(merged, f)[o]
+                                                  for f in Timeline.__slots__))))
     waits = sum(float((t.end - t.start)[t.kind == WAIT].sum()) for t in nominal + leftover)
     return _finish(plan, "greedy", tuple(nominal), leftover, cities, repair, t_l,
                    {"cities": len(cities), "wait_time": waits})

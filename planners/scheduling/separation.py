@@ -7,6 +7,13 @@ coincident interval pairs (``inf`` when no two robots are ever in the cell toget
 
 The sweep over a pair of timelines is a numba-compiled two-pointer merge, O(k_a + k_b);
 ``min_separation_reference`` is the plain all-pairs version the tests compare it against.
+
+An interval with a position occupies its disc for all of [start, end), whatever its kind (an
+idle robot standing at a hole counts: ``schedule.explicit_timelines``); a NaN x means out of
+the cell. ``min_separation`` and ``separation_violations`` reject anything else that is not a
+finite number — NaN or infinite times, an infinite coordinate, a y or radius that is NaN while
+x is not — with a ``ScenarioError`` naming the robot, the interval and the field, since the
+kernels would silently read such an interval as never in conflict.
 """
 
 from __future__ import annotations
@@ -18,7 +25,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.scheduling.timeline import OVERLAP_EPS, Timeline
+
+_FIELDS = ("start", "end", "x", "y", "radius")
 
 
 @numba.njit(cache=True, nogil=True)
@@ -70,12 +80,45 @@ def pair_violations(s1: NDArray[np.float64], e1: NDArray[np.float64],
     return count
 
 
+@numba.njit(cache=True, nogil=True)
+def first_nonfinite(s: NDArray[np.float64], e: NDArray[np.float64], x: NDArray[np.float64],
+                    y: NDArray[np.float64], r: NDArray[np.float64]) -> tuple[int, int]:
+    """(interval, field 0..4 of start, end, x, y, radius) of the first value that is not a
+    finite number where one is needed (x NaN: out, its y and radius unread); (-1, -1) if
+    none."""
+    for i in range(s.shape[0]):
+        if not np.isfinite(s[i]):
+            return i, 0
+        if not np.isfinite(e[i]):
+            return i, 1
+        if math.isnan(x[i]):
+            continue
+        if not np.isfinite(x[i]):
+            return i, 2
+        if not np.isfinite(y[i]):
+            return i, 3
+        if not np.isfinite(r[i]):
+            return i, 4
+    return -1, -1
+
+
 def _args(t: Timeline) -> tuple[NDArray[np.float64], ...]:
     return (t.start, t.end, t.x, t.y, t.radius)
 
 
+def check_finite(timelines: Sequence[Timeline]) -> None:
+    """Raise ``ScenarioError`` at the first value the separation check cannot read."""
+    for k, t in enumerate(timelines):
+        i, f = first_nonfinite(*_args(t))
+        if i >= 0:
+            v = getattr(t, _FIELDS[f])[i]
+            raise ScenarioError(f"timeline {k}, interval {i}: {_FIELDS[f]} is {v}, not a finite "
+                                f"number (a robot out of the cell has x = NaN, nothing else)")
+
+
 def min_separation(timelines: Sequence[Timeline]) -> float:
     """Smallest worst-case end-effector distance (ft) between any two robots at any time."""
+    check_finite(timelines)
     best = math.inf
     for a in range(len(timelines)):
         for b in range(a + 1, len(timelines)):
@@ -85,6 +128,7 @@ def min_separation(timelines: Sequence[Timeline]) -> float:
 
 def separation_violations(timelines: Sequence[Timeline], threshold: float) -> int:
     """Count of coincident interval pairs whose separation is below ``threshold`` (ft)."""
+    check_finite(timelines)
     return sum(
         pair_violations(*_args(timelines[a]), *_args(timelines[b]), threshold)
         for a in range(len(timelines)) for b in range(a + 1, len(timelines))

@@ -1,20 +1,18 @@
 """SPIA datasets (seed B §5.5.2): one row per leftover case with its seven characteristic
 variables, the baseline's efficiency and every heuristic's efficiency, tool changes, makespan.
 
-Rows are computed in chunks; each chunk is written atomically (temporary file + rename) to
-``<out>.parts/`` as soon as it is done, so an interrupted run resumes (``resume=True``) without
-recomputing or losing a finished case. The finished file is written atomically too, and the
-same seed gives the same rows whatever the number of workers.
+This module holds the one row builder (``case_row``), the one chunk task (``_chunk``) and the
+one column contract (``columns``) of the dataset (issue 15 item 1). The pipeline that runs the
+chunks on a backend, writes the manifest and the checksummed parts and resumes an interrupted
+run is ``training.backends.dataset.generate_dataset``; ``generate`` is that pipeline on local
+processes. The same seed gives the same rows whatever the backend or number of workers.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,8 +23,10 @@ from assemblyzoo.envs.wing.spia_case import baseline_schedule, efficiency_eq_5_3
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.spia import spia
+from assemblyzoo.policies.features import efficiency_columns, feature_columns
 
 CHUNK = 25
+"""cases per backend task and per part file"""
 
 
 def case_seed(seed: int, case: int) -> int:
@@ -34,20 +34,43 @@ def case_seed(seed: int, case: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(case)]).generate_state(1)[0])
 
 
+def heuristic_columns(prefix: str) -> list[str]:
+    """``<prefix>_00`` .. one per SPIA heuristic id (``N_HEURISTICS``, Table 5.2)."""
+    return [f"{prefix}_{k:02d}" for k in range(N_HEURISTICS)]
+
+
 def columns() -> list[str]:
-    ids = [f"{k:02d}" for k in range(N_HEURISTICS)]
-    return (["case", "seed", "profile", *FEATURES, "baseline_efficiency",
+    """Every column of a dataset row, in file order: the contract every reader checks
+    (``policies.features.required_columns`` is a subset of it)."""
+    return (["case", "seed", "profile", *feature_columns(), "baseline_efficiency",
              "baseline_tool_changes", "baseline_makespan"]
-            + [f"eff_{i}" for i in ids] + [f"tool_changes_{i}" for i in ids]
-            + [f"makespan_{i}" for i in ids] + ["n_tasks", "separation_violations"])
+            + efficiency_columns(N_HEURISTICS) + heuristic_columns("tool_changes")
+            + heuristic_columns("makespan") + ["n_tasks", "separation_violations"])
 
 
-def case_row(profile: str, seed: int, case: int,
-             tool_layout: str = DEFAULT_TOOL_LAYOUT) -> dict[str, object]:
-    """Every number of one dataset row."""
+def _leftover(profile: str, seed: int, tool_layout: str, cell: str) -> tuple[Any, Any]:
+    """(leftover case, baseline result) of failure instance ``seed`` on ``cell``: ``mock``
+    (seed B's wing) or a generated wing ``pairs=P[,density=D]`` (``envs/wing/large_cell.py``)."""
+    if cell == "mock":
+        case = generate_case(profile, seed, tool_layout=tool_layout)
+        return case, baseline_schedule(case)
+    from assemblyzoo.envs.wing.large_cell import (
+        LargeCellSpec,
+        baseline_on_plan,
+        large_case,
+        large_plan,
+    )
+
+    spec = LargeCellSpec.parse(cell)
+    case = large_case(spec.pairs, spec.density, profile, seed)
+    return case, baseline_on_plan(large_plan(spec.pairs, spec.density), case)
+
+
+def case_row(profile: str, seed: int, case: int, tool_layout: str = DEFAULT_TOOL_LAYOUT,
+             cell: str = "mock") -> dict[str, object]:
+    """Every number of one dataset row (keys: ``columns()``)."""
     s = case_seed(seed, case)
-    lc = generate_case(profile, s, tool_layout=tool_layout)
-    base = baseline_schedule(lc)
+    lc, base = _leftover(profile, s, tool_layout, cell)
     row: dict[str, object] = {"case": case, "seed": s, "profile": profile}
     row.update(zip(FEATURES, characteristic_variables(lc).tolist(), strict=True))
     row.update(baseline_efficiency=base.efficiency,
@@ -68,58 +91,22 @@ def case_row(profile: str, seed: int, case: int,
     return row
 
 
-def _chunk(args: tuple[str, int, int, int],
-           tool_layout: str = DEFAULT_TOOL_LAYOUT) -> pd.DataFrame:
+def _chunk(args: tuple[str, int, int, int], tool_layout: str = DEFAULT_TOOL_LAYOUT,
+           cell: str = "mock") -> pd.DataFrame:
+    """The rows of cases LO..HI-1 of ``args`` = (profile, seed, LO, HI), in case order."""
     profile, seed, lo, hi = args
-    return pd.DataFrame([case_row(profile, seed, c, tool_layout) for c in range(lo, hi)],
+    return pd.DataFrame([case_row(profile, seed, c, tool_layout, cell) for c in range(lo, hi)],
                         columns=columns())
-
-
-def _atomic_parquet(frame: pd.DataFrame, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    frame.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
 
 
 def generate(profile: str, cases: int, seed: int, out: str | Path | None = None,
              workers: int = 1, resume: bool = False,
              progress: Callable[[int], None] | None = None) -> pd.DataFrame:
-    """The dataset of ``cases`` cases; with ``out``, written (and resumable) there."""
-    if cases < 1:
-        raise ValueError(f"cases must be >= 1, got {cases}")
-    chunks = [(profile, seed, lo, min(lo + CHUNK, cases)) for lo in range(0, cases, CHUNK)]
-    parts = Path(str(out) + ".parts") if out is not None else None
-    done: dict[int, pd.DataFrame] = {}
-    if parts is not None:
-        if parts.exists() and not resume:
-            shutil.rmtree(parts)
-        parts.mkdir(parents=True, exist_ok=True)
-        for f in sorted(parts.glob("part-*.parquet")):
-            lo = int(f.stem.split("-")[1])
-            frame = pd.read_parquet(f)
-            if frame["profile"].iloc[0] != profile or frame["case"].iloc[0] != lo:
-                raise ValueError(f"{f} belongs to another run; delete {parts} to start afresh")
-            done[lo] = frame
-    todo = [c for c in chunks if c[2] not in done]
-    if progress:
-        progress(sum(len(f) for f in done.values()))
+    """The dataset of ``cases`` cases on ``workers`` local processes; with ``out``, written
+    (and resumable) there: ``backends.dataset.generate_dataset`` with chunks of ``CHUNK``."""
+    from assemblyzoo.training.backends import LocalBackend
+    from assemblyzoo.training.backends.dataset import generate_dataset
 
-    def keep(args: tuple[str, int, int, int], frame: pd.DataFrame) -> None:
-        done[args[2]] = frame
-        if parts is not None:
-            _atomic_parquet(frame, parts / f"part-{args[2]:07d}-{args[3]:07d}.parquet")
-        if progress:
-            progress(len(frame))
-
-    if workers > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-            for args, frame in zip(todo, pool.map(_chunk, todo), strict=True):
-                keep(args, frame)
-    else:
-        for args in todo:
-            keep(args, _chunk(args))
-    frame = pd.concat([done[lo] for lo in sorted(done)], ignore_index=True)
-    if out is not None:
-        _atomic_parquet(frame, Path(out))
-        shutil.rmtree(parts)
-    return frame
+    # _chunk and CHUNK are looked up here, at call time, so that a test may patch them
+    return generate_dataset(profile, cases, seed, out, LocalBackend(workers), resume, progress,
+                            chunk_fn=_chunk, chunk=CHUNK)

@@ -16,25 +16,33 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    positive_float,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
 
 PAPER = {"runs": 20, "optimal_runs": 17, "optimum_regrasps": 1, "all_regrasps_seconds": 4.0,
          "naive": "over the one-hour limit in 5 of 5 runs"}
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--runs", type=int, default=20, help="Alg. 1 runs (planner seeds)")
+    parser.add_argument("--runs", type=positive_int, default=20,
+                        help="Alg. 1 runs (planner seeds)")
     parser.add_argument("--seed", type=int, default=0, help="first planner seed")
-    parser.add_argument("--budget", type=int, default=2_000_000,
+    parser.add_argument("--budget", type=positive_int, default=2_000_000,
                         help="work budget per run (assignments + min-conflicts steps)")
-    parser.add_argument("--time-limit", type=float, default=60.0,
+    parser.add_argument("--time-limit", type=positive_float, default=60.0,
                         help="wall-clock cap per run (s)")
     parser.add_argument("--method", choices=("min-conflicts", "backtracking"),
-                        default="min-conflicts")
-    parser.add_argument("--sampling-seed", type=int, default=0)
+                        default="min-conflicts", help="local search of Alg. 1 line 9")
+    parser.add_argument("--sampling-seed", type=int, default=0,
+                        help="seed of the grasp / base sampling (the problem instance)")
     parser.add_argument("--no-cache", action="store_true", help="recompute the tables")
     parser.add_argument("--plot", default="runs/chair_fig5.png", help="Fig. 5 plot (PNG)")
-    parser.add_argument("--repeats", type=int, default=5,
+    parser.add_argument("--repeats", type=positive_int, default=5,
                         help="timing repeats of the per-operation solver comparison")
     add_json_option(parser)
 

@@ -22,7 +22,14 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,14 +210,15 @@ def format_table(result: dict[str, Any]) -> str:
     c = result["config"]
     lines = [f"Per-decision selection, {c['profile']}: {c['cases']} held-out cases (seed "
              f"{c['seed']}), trained on {c['train_cases']}; SBS = id {result['sbs_heuristic']}",
-             f"{'method':<12}{'eff. mean %':>12}{'std':>7}{'ms/case':>10}{'closed gap':>12}"]
+             f"{'method':<22}{'eff. mean %':>12}{'std':>7}{'ms/case':>10}{'closed gap':>12}"]
     for k, m in result["methods"].items():
         if m is None:
-            lines.append(f"{k:<12}{'(not trained)':>12}")
+            lines.append(f"{k:<22}{'(not trained)':>12}")
             continue
         gap = result["closed_gap_vs_vbs"].get(k)
-        lines.append(f"{k:<12}{100 * m['efficiency_mean']:>12.1f}{100 * m['efficiency_std']:>7.1f}"
-                     f"{m['ms_per_case_median']:>10.1f}"
+        lines.append(f"{k:<22}{100 * m['efficiency_mean']:>12.1f}{100 * m['efficiency_std']:>7.1f}"
+                     + (f"{m['ms_per_case_median']:>10.1f}" if m["ms_per_case_median"]
+                        is not None else f"{'–':>10}")
                      + (f"{100 * gap:>11.0f}%" if gap is not None else ""))
     tr = result["training"]
     lines.append(f"training: {tr['seconds']:.1f} s, {tr['rows']} rows "
@@ -226,35 +234,30 @@ def format_table(result: dict[str, Any]) -> str:
 def configure(parser: argparse.ArgumentParser) -> None:
     d = PerDecisionArgs()
     parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
-                        help="failure profile set (default %(default)s)")
-    parser.add_argument("--cases", type=int, default=d.cases,
-                        help="held-out cases (default %(default)s)")
+                        help="failure profile set")
+    parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
     parser.add_argument("--seed", type=int, default=d.seed, help="dataset seed")
-    parser.add_argument("--train-cases", type=int, default=d.train_cases,
-                        help="training cases, disjoint from the held-out (default %(default)s)")
-    parser.add_argument("--dagger-iterations", type=int, default=d.dagger_iterations)
-    parser.add_argument("--optimum-cases", type=int, default=d.optimum_cases,
-                        help="held-out cases also solved by CP-SAT (default %(default)s)")
-    parser.add_argument("--optimum-limit", type=float, default=d.optimum_limit,
-                        help="CP-SAT seconds per case (default %(default)s)")
-    parser.add_argument("--rl-steps", type=int, default=d.rl_steps,
+    parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
+                        help="training cases, disjoint from the held-out")
+    parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
+                        help="DAgger iterations (the first rolls in with the expert)")
+    parser.add_argument("--optimum-cases", type=non_negative_int, default=d.optimum_cases,
+                        help="held-out cases also solved by CP-SAT")
+    parser.add_argument("--optimum-limit", type=positive_float, default=d.optimum_limit,
+                        help="CP-SAT seconds per case")
+    parser.add_argument("--rl-steps", type=non_negative_int, default=d.rl_steps,
                         help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
-                             "learned_rl (default %(default)s)")
+                             "learned_rl")
     add_json_option(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.rl_steps < 0:
-        raise SystemExit("error: --rl-steps must be >= 0")
     params = PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                              args.dagger_iterations, args.optimum_cases, args.optimum_limit,
                              rl_steps=args.rl_steps)
-    try:
-        result = run_benchmark(params, progress_enabled(args))
-    except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    result = run_benchmark(params, progress_enabled(args))
     result.pop("_example")
+    write_json(result, args.json)  # first: a printing problem never loses the result
     if not args.quiet and args.json != "-":
         print(format_table(result))
-    write_json(result, args.json)
     return 0

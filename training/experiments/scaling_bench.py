@@ -18,24 +18,48 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    non_negative_float,
+    positive_float,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
 
 DEFAULT_PROBLEMS = "stairs-4,stairs-9,stairs-16,stairs-25,grid-2,grid-3"
 
 
+def _problems(text: str) -> list[str]:
+    """``--problems``: comma-separated task names, each checked (argparse type)."""
+    from assemblyzoo.envs.chair.geometry import task_by_name
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected comma-separated stairs-N / grid-N, got "
+                                         f"{text!r}")
+    for name in names:
+        try:
+            task_by_name(name)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return names
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--problems", default=DEFAULT_PROBLEMS,
+    parser.add_argument("--problems", type=_problems, default=DEFAULT_PROBLEMS,
                         help="comma-separated stairs-N / grid-N")
-    parser.add_argument("--runs", type=int, default=10, help="Alg. 1 runs per problem")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--time-limit", type=float, default=60.0,
+    parser.add_argument("--runs", type=positive_int, default=10, help="Alg. 1 runs per problem")
+    parser.add_argument("--seed", type=int, default=0, help="first planner seed")
+    parser.add_argument("--time-limit", type=positive_float, default=60.0,
                         help="wall-clock cap of one Alg. 1 run (s)")
-    parser.add_argument("--naive-limit", type=float, default=60.0,
+    parser.add_argument("--naive-limit", type=non_negative_float, default=60.0,
                         help="wall-clock limit of the naive CSP (s); 0 skips it")
-    parser.add_argument("--cpsat-limit", type=float, default=60.0,
+    parser.add_argument("--cpsat-limit", type=non_negative_float, default=60.0,
                         help="CP-SAT time limit (s); 0 skips it")
-    parser.add_argument("--budget", type=int, default=10**9, help="work budget per run")
-    parser.add_argument("--no-cache", action="store_true")
+    parser.add_argument("--budget", type=positive_int, default=10**9,
+                        help="work budget per run")
+    parser.add_argument("--no-cache", action="store_true", help="recompute the tables")
     add_json_option(parser)
 
 
@@ -139,9 +163,7 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    names = [n.strip() for n in str(args.problems).split(",") if n.strip()]
-    if args.runs < 1:
-        raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    names = args.problems if isinstance(args.problems, list) else _problems(args.problems)
     rows = []
     for name in tqdm(names, disable=not progress_enabled(args), desc="scaling problems"):
         rows.append(run_problem(name, args, progress_enabled(args)))

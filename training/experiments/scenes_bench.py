@@ -17,13 +17,20 @@ from typing import Any
 
 import numpy as np
 
-from assemblyzoo.cli.common import add_json_option, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    int_in,
+    positive_int,
+    write_json,
+)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--repeats", type=int, default=200, help="timed calls per figure")
+    parser.add_argument("--repeats", type=positive_int, default=200,
+                        help="timed calls per figure")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random poses")
-    parser.add_argument("--coa", type=int, default=1, help="condition of assembly (1..5)")
+    parser.add_argument("--coa", type=int_in(1, 5), default=1,
+                        help="condition of assembly (1..5)")
     parser.add_argument("--no-render", action="store_true", help="skip the render timing")
     add_json_option(parser)
 

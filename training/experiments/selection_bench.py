@@ -19,7 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from assemblyzoo.cli.common import add_json_option, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    existing_file,
+    int_at_least,
+    positive_int,
+    profile_set,
+    write_json,
+)
 
 #: seed B Table 5.5 (lambda, mean R^2, modes) and Table 5.6 (test efficiency, %)
 THESIS: dict[str, dict[str, Any]] = {
@@ -40,12 +47,14 @@ FOREST_GRID = ({"portfolio_size": 4, "min_samples_leaf": 10},
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", default=None, help="a SPIA dataset (Parquet); default: "
-                                                    "generate --cases cases of --profile")
-    parser.add_argument("--profile", default="ch5-1", help="failure profile (ch5-1, ch5-2)")
-    parser.add_argument("--cases", type=int, default=1000, help="cases to generate")
+    parser.add_argument("--data", type=existing_file, default=None,
+                        help="a SPIA dataset (Parquet); default: generate --cases cases of "
+                             "--profile")
+    parser.add_argument("--profile", type=profile_set, default="ch5-1",
+                        help="failure profile (ch5-1, ch5-2)")
+    parser.add_argument("--cases", type=positive_int, default=1000, help="cases to generate")
     parser.add_argument("--seed", type=int, default=0, help="dataset, split and selector seed")
-    parser.add_argument("--folds", type=int, default=5, help="k of the k-fold CV")
+    parser.add_argument("--folds", type=int_at_least(2), default=5, help="k of the k-fold CV")
     parser.add_argument("--plot", default=None,
                         help="Fig. 5.6-like PNG (default runs/selection_<profile>_s<seed>.png)")
     parser.add_argument("--extended", action="store_true",

@@ -20,7 +20,16 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
+from assemblyzoo.cli.common import (
+    add_json_option,
+    fraction,
+    int_list_in,
+    open_backend,
+    positive_int,
+    profile_set,
+    progress_enabled,
+    write_json,
+)
 
 #: seed B Table 3.2 (efficiency) and Table 3.3 (computation time), and §3.4.2's text
 THESIS = {
@@ -33,33 +42,26 @@ THESIS = {
 KEYS = {"two-stage": "two_stage", "no-optimisation": "no_optimisation", "greedy": "greedy"}
 
 
-def _fraction(text: str) -> float:
-    """A share in [0, 1], for argparse."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {value}")
-    return value
-
-
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--cases", type=int, default=100, help="failure instances per COA")
-    parser.add_argument("--coas", default="1,2,3,4,5", help="comma-separated COAs (1..5)")
-    parser.add_argument("--profile", default="ch4-1", help="failure profile set")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--overlap-fraction", type=_fraction, default=None,
+    parser.add_argument("--cases", type=positive_int, default=100,
+                        help="failure instances per COA")
+    parser.add_argument("--coas", type=int_list_in(1, 5), default="1,2,3,4,5",
+                        help="comma-separated COAs (1..5)")
+    parser.add_argument("--profile", type=profile_set, default="ch4-1",
+                        help="failure profile set (ch4-1..ch4-5, ch5-1, ch5-2)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the failure instances")
+    parser.add_argument("--overlap-fraction", type=fraction, default=None,
                         help="share of the overlap region relegated to the leftover stage "
                              "(envs/wing/two_stage.py PlanParams; default: its default)")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the cases run: this process, or Ray tasks (one per COA "
                              "and chunk of failure instances)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="local processes (default 1: this process), or CPUs of a fresh "
-                             "local Ray cluster (default: all)")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="local processes (None: 1, this process), or CPUs of a fresh "
+                             "local Ray cluster (None: all)")
     parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto); default: start a local one")
+                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
+                             "start a local one")
     add_json_option(parser)
 
 
@@ -271,15 +273,10 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from assemblyzoo.training.backends import make_backend
-
-    coas = [int(c) for c in str(args.coas).split(",") if c.strip()]
+    coas = args.coas if isinstance(args.coas, list) else int_list_in(1, 5)(args.coas)
     workers = args.workers if args.workers is not None else (1 if args.backend == "local"
                                                              else None)
-    try:
-        backend = make_backend(args.backend, workers, args.address)  # type: ignore[arg-type]
-    except ValueError as exc:
-        raise SystemExit(str(exc)) from None
+    backend = open_backend(args, workers)
     try:
         result = run_benchmark(args.cases, coas, args.profile, args.seed,
                                progress_enabled(args), backend, args.overlap_fraction)

@@ -269,6 +269,10 @@ def reproduce(result: dict[str, Any]) -> Section:
     cmd = (f"assemblyzoo run --cases {c['cases']} --profile {c['profile']} --seed {c['seed']} "
            f"--cell {c['cell']} --out {c['out']}")
     rows = tuple((k, f"{v:.1f}") for k, v in result["seconds"].items())
-    return Section("Reproduce", [Pre(cmd), Table(("stage", "seconds"), rows),
+    prov = result.get("assemblyzoo") or {}
+    made = (f"Made by assemblyzoo {prov.get('version', '?')}"
+            + (f" at commit {prov['commit']}." if prov.get("commit") else
+               " (not from a git checkout)."))
+    return Section("Reproduce", [Pre(cmd), made, Table(("stage", "seconds"), rows),
                                  "Files: results.json (every number here), dataset.parquet "
                                  "(one row per case), figures/*.png."])
