@@ -95,10 +95,14 @@ def test_pettingzoo_performance_benchmark__runs_with_default_arguments(module, c
 #: give the turn to the game's next actor (SPIA's next bidder, the robot holding the chair:
 #: DESIGN §6); the parallel half needs an episode of at least 4 steps, and a mobility case
 #: has at most 3-4 re-optimisation events.
+#: The utility samples from unseeded action spaces, so which per-agent count it checks
+#: first (the most or the median turns) varies from run to run; both are the turn order.
+AGENT_COUNTS = ("max_cycles == np.max(agent_counts) - 1",
+                "max_cycles == np.median(agent_counts) - 1")
 MAX_CYCLES_TEST_FAILS_AT = {
-    "assemblyzoo.envs.wing_auction_v0": "max_cycles == np.max(agent_counts) - 1",
-    "assemblyzoo.envs.chair_assembly_v0": "max_cycles == np.max(agent_counts) - 1",
-    "assemblyzoo.envs.wing_mobility_v0": "max_cycles == pstep",
+    "assemblyzoo.envs.wing_auction_v0": AGENT_COUNTS,
+    "assemblyzoo.envs.chair_assembly_v0": AGENT_COUNTS,
+    "assemblyzoo.envs.wing_mobility_v0": ("max_cycles == pstep",),
 }
 
 
@@ -109,8 +113,8 @@ def test_pettingzoo_max_cycles_test__fails_only_where_the_game_cannot_meet_it(mo
     ignores max_cycles would fail elsewhere)."""
     with pytest.raises(AssertionError) as err:
         max_cycles_test(_pz(module))
-    assert str(err.traceback[-1].statement).strip() == \
-        f"assert {MAX_CYCLES_TEST_FAILS_AT[module]}"
+    assert str(err.traceback[-1].statement).strip() in {
+        f"assert {s}" for s in MAX_CYCLES_TEST_FAILS_AT[module]}
 
 
 @pytest.mark.parametrize("module", PZ_MODULES)
