@@ -5,14 +5,32 @@ operation; seed B Appendix A monitors the minimum distance between arms. Both ce
 contype / conaffinity bitmasks with :func:`assign_collision_bitmasks`:
 
 - robot ``i`` collision geoms: contype = bit ``i + 2``; conaffinity = every other robot's bit,
-  the scene bit and (except geoms listed as on-floor, e.g. a mobile base) the floor bit;
+  the scene bit and (except geoms listed as on-floor, e.g. a mobile base) the floor bit, and
+  with ``self_collide`` its own bit too;
 - static scene geoms (fixtures, parts, obstacles): contype = scene bit, conaffinity = 0;
 - the floor: contype = floor bit, conaffinity = 0.
 
-So robots never collide with themselves (a configuration check, not a dynamics model),
-scene geoms never collide with each other, and base-link-1 contacts are excluded explicitly in
-the robot assets. Pairs a caller knows to be in contact (a gripper on its grasped part) are
-passed as ``ignore``.
+Scene geoms never collide with each other. Pairs a caller knows to be in contact (a gripper on
+its grasped part) are passed as ``ignore``.
+
+Self-collision (a robot's links against its own links). With ``self_collide`` (the chair /
+block cells) ``mj_collision`` reports them like any other contact (:attr:`Contact.
+self_contact`); without it (the wing cell) the bitmasks hide them. :func:`self_collision_pairs`
+lists the same pairs independently of the bitmasks (:meth:`CollisionQuery.self_contacts`, the
+plan checker). MuJoCo's defaults, which both follow, exclude:
+
+- geoms of one body, and of bodies welded together (no joint between them: youBot
+  ``arm_link_0`` is part of ``base_link``) -- one rigid body cannot hit itself;
+- parent-child bodies, welded bodies counting as one (``mjDSBL_FILTERPARENT`` is off by
+  default): adjacent links share a joint and overlap there by construction. youBot:
+  base-link_1 (through the welded link_0), link_1-link_2, link_2-link_3, link_3-link_4,
+  link_4-link_5 (palm), link_5-finger_left, link_5-finger_right;
+- ``<exclude>`` body pairs of the asset (youBot ``base_link``-``arm_link_1``, also parent-child).
+
+Every other pair of collision geoms is checked: for the youBot 21 of its 28 pairs (base against
+link_2..5 and the fingers, link_1 against link_3..5 and the fingers, link_2 against link_4, 5
+and the fingers, link_3 against link_5 and the fingers, link_4 against the fingers, finger
+against finger).
 """
 
 from __future__ import annotations
@@ -43,11 +61,13 @@ def _is_collision_geom(geom: mujoco.MjsGeom) -> bool:
 
 def assign_collision_bitmasks(spec: mujoco.MjSpec, robot_prefixes: Sequence[str],
                               floor_geoms: Iterable[str] = ("floor",),
-                              on_floor_suffixes: Iterable[str] = ()) -> None:
+                              on_floor_suffixes: Iterable[str] = (),
+                              self_collide: bool = False) -> None:
     """Set the bitmasks of every collidable geom of ``spec`` in place (see module docstring).
 
     A geom belongs to robot ``i`` when its name starts with ``robot_prefixes[i]``; geoms whose
-    name ends with one of ``on_floor_suffixes`` (a mobile base) do not collide with the floor.
+    name ends with one of ``on_floor_suffixes`` (a mobile base) do not collide with the floor;
+    ``self_collide`` lets a robot's non-adjacent links collide with each other.
     """
     all_robots = 0
     for i in range(len(robot_prefixes)):
@@ -64,6 +84,8 @@ def assign_collision_bitmasks(spec: mujoco.MjSpec, robot_prefixes: Sequence[str]
             geom.contype, geom.conaffinity = SCENE_BIT, 0
         else:
             affinity = (all_robots & ~robot_bit(owner)) | SCENE_BIT
+            if self_collide:
+                affinity |= robot_bit(owner)
             if not (suffixes and geom.name.endswith(suffixes)):
                 affinity |= FLOOR_BIT
             geom.contype, geom.conaffinity = robot_bit(owner), affinity
@@ -81,7 +103,54 @@ class Contact:
 
     @property
     def robot_robot(self) -> bool:
-        return self.owner1 != "scene" and self.owner2 != "scene"
+        """Two different robots touch."""
+        return "scene" not in (self.owner1, self.owner2) and self.owner1 != self.owner2
+
+    @property
+    def self_contact(self) -> bool:
+        """A robot touches itself (two non-adjacent links)."""
+        return self.owner1 == self.owner2 != "scene"
+
+
+def _body_pair_excluded(model: mujoco.MjModel, b1: int, b2: int) -> bool:
+    """Does MuJoCo skip contacts between bodies ``b1``, ``b2`` by default (module docstring)?"""
+    w1, w2 = int(model.body_weldid[b1]), int(model.body_weldid[b2])
+    if w1 == w2:
+        return True
+    filter_parent = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+    if filter_parent and w1 and w2:
+        p1 = int(model.body_weldid[model.body_parentid[w1]])
+        p2 = int(model.body_weldid[model.body_parentid[w2]])
+        if p1 == w2 or p2 == w1:
+            return True
+    sigs = set(model.exclude_signature.tolist())
+    return ((b1 << 16) + b2) in sigs or ((b2 << 16) + b1) in sigs
+
+
+def self_collision_pairs(model: mujoco.MjModel, prefix: str) -> NDArray[np.int64]:
+    """(P, 2) geom pairs of the robot named ``prefix`` that may collide with each other.
+
+    Collision geoms (contype or conaffinity non-zero) whose bodies MuJoCo does not exclude by
+    default (same or welded body, parent-child, ``<exclude>``), whatever the bitmasks say.
+    """
+    geoms = [g for g in range(model.ngeom) if model.geom(g).name.startswith(prefix)
+             and (model.geom_contype[g] != 0 or model.geom_conaffinity[g] != 0)]
+    pairs = [(g1, g2) for i, g1 in enumerate(geoms) for g2 in geoms[i + 1:]
+             if not _body_pair_excluded(model, int(model.geom_bodyid[g1]),
+                                        int(model.geom_bodyid[g2]))]
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def penetrating_pairs(model: mujoco.MjModel, data: mujoco.MjData, pairs: NDArray[np.int64],
+                      distmax: float = 0.01) -> list[tuple[int, int, float]]:
+    """(geom1, geom2, signed distance) of the ``pairs`` that touch in ``data``'s current
+    geom poses (after ``mj_kinematics``), by ``mj_geomDistance``."""
+    out = []
+    for g1, g2 in pairs:
+        d = mujoco.mj_geomDistance(model, data, int(g1), int(g2), distmax, None)
+        if d <= 0.0:
+            out.append((int(g1), int(g2), float(d)))
+    return out
 
 
 class CollisionQuery:
@@ -106,6 +175,7 @@ class CollisionQuery:
         collidable = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
         self.robot_geoms = tuple(np.flatnonzero(collidable & (owner == i))
                                  for i in range(len(self.robots)))
+        self.self_pairs = tuple(self_collision_pairs(model, p) for p in self.robots)
 
     def _owner_name(self, g: int) -> str:
         i = int(self.geom_owner[g])
@@ -155,11 +225,28 @@ class CollisionQuery:
         if self.data.ncon == 0:
             return False
         owners = self.geom_owner[self.data.contact.geom[: self.data.ncon]]  # (ncon, 2)
-        return bool(np.any((owners[:, 0] >= 0) & (owners[:, 1] >= 0)))
+        return bool(np.any((owners[:, 0] >= 0) & (owners[:, 1] >= 0)
+                           & (owners[:, 0] != owners[:, 1])))
+
+    def self_contacts(self, qpos: NDArray[np.float64] | None = None,
+                      robots: Iterable[int] | None = None) -> list[Contact]:
+        """Self-collisions at ``qpos`` of ``robots`` (default all) over
+        :func:`self_collision_pairs`, by ``mj_geomDistance``: independent of the bitmasks."""
+        if qpos is not None:
+            self.set_qpos(qpos)
+        else:
+            mujoco.mj_kinematics(self.model, self.data)
+        out = []
+        for i in range(len(self.robots)) if robots is None else robots:
+            for g1, g2, d in penetrating_pairs(self.model, self.data, self.self_pairs[i]):
+                out.append(Contact(self.geom_names[g1], self.geom_names[g2],
+                                   self._owner_name(g1), self._owner_name(g2), d))
+        return out
 
     def in_collision(self, qpos: NDArray[np.float64] | None = None,
                      ignore: Iterable[tuple[str, str]] = ()) -> bool:
-        """True when any robot touches another robot, the scene or the floor."""
+        """True when any robot touches another robot, the scene, the floor or (with
+        ``self_collide`` bitmasks) itself."""
         return bool(self.contacts(qpos, ignore))
 
     def min_distance(self, a: int, b: int, distmax: float = 1.0) -> tuple[float, str, str]:

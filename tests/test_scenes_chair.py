@@ -157,6 +157,7 @@ def test_sample_operation_configuration__is_collision_free_and_seeded(chair, op_
               for b in cs.GRIPPER_BODIES]
     assert not query.robot_robot_collision(qpos)
     assert query.contacts(qpos, ignore) == []
+    assert query.self_contacts(qpos) == []  # issue 17: no robot folded into itself
     data = query.data
     for k, part in enumerate(held):
         if part:  # the tcp is on a grasp of the part it holds

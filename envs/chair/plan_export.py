@@ -24,6 +24,7 @@ from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair.grasps import PARK_RADIUS, grasp_frame
 from assemblyzoo.envs.chair.problem import GraspProblem, assign_robots
 from assemblyzoo.envs.chair.scene import GRIPPER_BODIES, HOLD_OPENING, chair_scene_spec
+from assemblyzoo.envs.collision import penetrating_pairs, self_collision_pairs
 from assemblyzoo.envs.rendering import mujoco
 from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.csp.model import satisfied_transfers
@@ -108,7 +109,9 @@ def export_plan(problem: GraspProblem, plan: NDArray[np.int64], n_robots: int,
 
 def verify_operation(op: dict[str, Any], tol: float = 1e-5) -> list[str]:
     """Problems of one exported operation: contacts other than a gripper on its own grasped
-    part, and tcp poses away from the claimed grasp. Empty when the operation is sound.
+    part, self-collisions of every youBot (checked over
+    :func:`~assemblyzoo.envs.collision.self_collision_pairs`, whatever the file's bitmasks
+    say), and tcp poses away from the claimed grasp. Empty when the operation is sound.
 
     The MJCF comes from a file someone hands in: it is compiled only when self-contained (no
     include, plugin or file reference; else :class:`~assemblyzoo.errors.ScenarioError`)."""
@@ -143,9 +146,17 @@ def verify_operation(op: dict[str, Any], tol: float = 1e-5) -> list[str]:
                      np.abs(rot - want[:3, :3] @ flip).max()) < 1e-4
         if np.linalg.norm(pos - want[:3, 3]) > tol or not rot_ok:
             problems.append(f"{var['variable']}: tcp is not at the claimed grasp")
+    robots = [model.body(b).name[: -len("base_link")] for b in range(model.nbody)
+              if model.body(b).name.endswith("/base_link")]
+    for prefix in robots:
+        for g1, g2, d in penetrating_pairs(model, data, self_collision_pairs(model, prefix)):
+            problems.append(f"self-collision {model.geom(g1).name} / {model.geom(g2).name} "
+                            f"({-d * 1000:.1f} mm)")
     for c in data.contact[: data.ncon]:
         b1 = model.body(model.geom_bodyid[c.geom1]).name
         b2 = model.body(model.geom_bodyid[c.geom2]).name
+        if b1.partition("/")[0] == b2.partition("/")[0] and b1.partition("/")[0] + "/" in robots:
+            continue  # a self contact: reported above
         if frozenset((b1, b2)) not in allowed:
             problems.append(f"contact {model.geom(c.geom1).name} / {model.geom(c.geom2).name}")
     return problems

@@ -3,7 +3,8 @@
 Four KUKA youBots (five for Grid, whose cells need five robots) on planar base joints, the
 task's plates as mocap bodies ``part_<name>`` (moved to each operation's poses without
 recompiling), racks and obstacles as static boxes (DESIGN §4). Collision bitmasks come from
-:mod:`assemblyzoo.envs.collision`; a youBot base does not collide with the floor it drives on.
+:mod:`assemblyzoo.envs.collision`; a youBot base does not collide with the floor it drives on,
+and a youBot's non-adjacent links collide with each other (self-collision, issue 17).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ def chair_scene_spec(task: cg.AssemblyTask, n_robots: int, op_index: int | None 
         x, y, yaw = task.robot_homes[k]
         home_base |= {f"{name}/base_x": x, f"{name}/base_y": y, f"{name}/base_yaw": yaw}
     assign_collision_bitmasks(spec, [f"{r}/" for r in names],
-                              on_floor_suffixes=("base_collision",))
+                              on_floor_suffixes=("base_collision",), self_collide=True)
     lo, hi = _task_extent(task, n_robots)
     centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.15])
     size = max(float(np.max(hi - lo)), 1.5)
@@ -208,10 +209,10 @@ def _parking_spot(home_xy: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _blocks(scene: ChairScene, contact: Contact, k: int, fixed: set[int]) -> bool:
-    """Does ``contact`` involve robot ``k`` and the scene or an already fixed robot?"""
+    """Does ``contact`` involve robot ``k`` and the scene, itself or an already fixed robot?"""
     sides = (contact.owner1, contact.owner2)
     me = scene.robots[k]
     if me not in sides:
         return False
     other = sides[1] if sides[0] == me else sides[0]
-    return other == "scene" or scene.robots.index(other) in fixed
+    return other in ("scene", me) or scene.robots.index(other) in fixed

@@ -1,10 +1,10 @@
 """Collision tables of a chair / block task from MuJoCo, cached on disk (seed A §III).
 
 For every operation and every pair of its variables, the (d_i, d_j) table of value pairs whose
-robots do not touch (robot-robot contacts only: the static scene is each value's own filter,
-:mod:`~assemblyzoo.envs.chair.grasps`). Robots are homogeneous, so the pair is placed on
-youBots 0 and 1 with the others parked. A bounding-sphere test on every geom pair skips the
-value pairs that cannot touch; the rest go through ``mj_collision``.
+robots do not touch (robot-robot contacts only: the static scene and self-collision are each
+value's own filter, :mod:`~assemblyzoo.envs.chair.grasps`). Robots are homogeneous, so the
+pair is placed on youBots 0 and 1 with the others parked. A bounding-sphere test on every geom
+pair skips the value pairs that cannot touch; the rest go through ``mj_collision``.
 
 The whole precompute (values and tables) is cached as ``.npz`` (no pickle) under
 ``$ASSEMBLYZOO_CACHE`` or ``~/.cache/assemblyzoo/chair_tables``, keyed by a sha256 of the
@@ -35,7 +35,7 @@ from assemblyzoo.envs.chair.scene import ChairScene, build_chair_scene, set_part
 from assemblyzoo.envs.collision import CollisionQuery
 from assemblyzoo.envs.rendering import mujoco
 
-CACHE_VERSION = "chair-tables-1"
+CACHE_VERSION = "chair-tables-2"  # 2: values exclude self-collisions (issue 17)
 
 
 def cache_dir() -> Path:
