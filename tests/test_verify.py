@@ -7,8 +7,8 @@ import json
 import pytest
 
 from assemblyzoo.cli import main
-from assemblyzoo.cli.verify import check_times, explicit_schedule, monitor_schedule
 from assemblyzoo.envs.wing.geometry import wing_cell
+from assemblyzoo.envs.wing.monitor import check_times, explicit_schedule, monitor_schedule
 
 
 def synthetic_schedule(plans: dict[str, list[tuple[float, float]]],

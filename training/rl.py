@@ -13,7 +13,6 @@ kept for MaskablePPO), and the shared policy is evaluated against the env's base
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -224,45 +223,3 @@ def evaluate_pz_model(model: Any, args: RLArgs, masked: bool, name: str) -> dict
 
         result["sbs_heuristic"] = single_best_heuristic("ch5-1")
     return result
-
-
-def add_parser(sub: Any) -> None:
-    """The ``train rl`` subcommand."""
-    from assemblyzoo.cli.common import positive_int
-
-    p = sub.add_parser("rl", help="an SB3 agent on a Gymnasium or PettingZoo env (extra [rl])",
-                       description="Train an SB3 / sb3-contrib agent, save it and its "
-                                   "evaluation against the baselines. A PettingZoo env "
-                                   "(e.g. wing_auction_v0) trains one shared policy for "
-                                   "all its agents.")
-    d = RLArgs()
-    p.add_argument("--env", default=d.env,
-                   help="Gymnasium id (assemblyzoo/...) or PettingZoo module (wing_auction_v0)")
-    p.add_argument("--algo", default=d.algo, choices=ALGOS, help="the SB3 algorithm")
-    p.add_argument("--steps", type=positive_int, default=d.steps,
-                   help="environment steps to train for")
-    p.add_argument("--seed", type=int, default=d.seed,
-                   help="seed of the model and of the training episodes")
-    p.add_argument("--out", default=d.out,
-                   help="folder for the model (model.zip) and its evaluation (evaluation.json)")
-    p.add_argument("--eval-episodes", type=positive_int, default=d.eval_episodes,
-                   help="held-out evaluation episodes (seeds 10**6 + seed + i)")
-    p.add_argument("--json", metavar="PATH|-", default=None,
-                   help="write the evaluation to PATH, or '-' for stdout")
-
-
-def run(args: argparse.Namespace) -> int:
-    from assemblyzoo.cli.common import check_env_id, write_json
-    from assemblyzoo.errors import UsageError
-
-    check_env_id(args.env)
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        raise UsageError(f"--out {args.out} is a file, not a folder")
-    result = train(RLArgs(args.env, args.algo, args.steps, args.seed, args.out,
-                          args.eval_episodes))
-    if args.json != "-":
-        from assemblyzoo.jsonio import dumps
-
-        print(dumps({k: v for k, v in result.items() if k != "args"}, indent=1))
-    write_json(result, args.json)
-    return 0

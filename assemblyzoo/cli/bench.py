@@ -1,4 +1,5 @@
-"""``assemblyzoo bench NAME``: each benchmark is a module with ``configure`` and ``run``."""
+"""``assemblyzoo bench NAME``: each benchmark is a CLI module (``assemblyzoo/cli/benches/``)
+with ``configure`` and ``run`` over a library function in ``training/experiments/``."""
 
 from __future__ import annotations
 
@@ -8,29 +9,29 @@ import importlib
 #: name -> (module, one-line help). Add a benchmark by adding a row and a module.
 BENCHES: dict[str, tuple[str, str]] = {
     "two-stage": (
-        "assemblyzoo.training.experiments.two_stage_bench",
+        "assemblyzoo.cli.benches.two_stage",
         "seed B Ch. 3: two-stage vs no optimisation vs greedy (Tables 3.2-3.3)",
     ),
     "spia": (
-        "assemblyzoo.training.experiments.spia_bench",
+        "assemblyzoo.cli.benches.spia",
         "seed B Ch. 5: baseline vs SPIA average vs SPIA top heuristic (Table 5.4)",
     ),
-    "per-decision": ("assemblyzoo.training.experiments.per_decision_bench",
+    "per-decision": ("assemblyzoo.cli.benches.per_decision",
                      "per-decision heuristic choice: rollout and a learned policy vs SBS / VBS "
                      "and the CP-SAT optimum (issue 14)"),
-    "selection": ("assemblyzoo.training.experiments.selection_bench",
+    "selection": ("assemblyzoo.cli.benches.selection",
                   "seed B Ch. 5: heuristic selection vs SBS / VBS (Tables 5.5-5.6)"),
-    "envs": ("assemblyzoo.training.experiments.envs_bench", "steps per second of every env"),
-    "scenes": ("assemblyzoo.training.experiments.scenes_bench", "MuJoCo scenes: speed, reach"),
+    "envs": ("assemblyzoo.cli.benches.envs", "steps per second of every env"),
+    "scenes": ("assemblyzoo.cli.benches.scenes", "MuJoCo scenes: speed, reach"),
     "mobility": (
-        "assemblyzoo.training.experiments.mobility_bench",
+        "assemblyzoo.cli.benches.mobility",
         "seed B Ch. 4: base placement, CitySplit and rail mobility, cost balance (§4.5)",
     ),
-    "chair": ("assemblyzoo.training.experiments.chair_bench",
+    "chair": ("assemblyzoo.cli.benches.chair",
               "seed A §V-A: chair grasp planning, Alg. 1 runs vs CP-SAT optimum (Fig. 5)"),
-    "scaling": ("assemblyzoo.training.experiments.scaling_bench",
+    "scaling": ("assemblyzoo.cli.benches.scaling",
                 "seed A §V-B: Stairs-N / Grid-NxN scaling (Table I)"),
-    "scale": ("assemblyzoo.training.experiments.scale_bench",
+    "scale": ("assemblyzoo.cli.benches.scale",
               "two-stage and SPIA times on generated wings up to 16 robots, 20 000 holes"),
 }
 

@@ -62,9 +62,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     q.add_argument("--rl-steps", type=positive_int, default=40_000,
                    help="MaskablePPO timesteps with --rl-out")
     q.add_argument("--json", metavar="PATH|-", default=None, help="write a training summary")
-    from assemblyzoo.training.rl import add_parser as add_rl_parser
-
-    add_rl_parser(sub)
+    _add_rl_parser(sub)
 
 
 def zip_path(text: str) -> str:
@@ -76,9 +74,7 @@ def zip_path(text: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     if args.what == "rl":
-        from assemblyzoo.training.rl import run as run_rl
-
-        return run_rl(args)
+        return _run_rl(args)
     if args.what == "per-decision":
         return _train_per_decision(args)
     from assemblyzoo.cli.common import write_json
@@ -173,3 +169,48 @@ def _train_rl_per_decision(args: argparse.Namespace, policy: object, sbs: int) -
                               [generate_case(args.profile, s) for s in seeds], base=sbs)
     model.save(args.rl_out)
     return {**summary, "out": args.rl_out}
+
+
+def _add_rl_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``train rl`` subcommand (training/rl.py)."""
+    from assemblyzoo.training.rl import ALGOS, RLArgs
+
+    p = sub.add_parser("rl", help="an SB3 agent on a Gymnasium or PettingZoo env (extra [rl])",
+                       description="Train an SB3 / sb3-contrib agent, save it and its "
+                                   "evaluation against the baselines. A PettingZoo env "
+                                   "(e.g. wing_auction_v0) trains one shared policy for "
+                                   "all its agents.")
+    d = RLArgs()
+    p.add_argument("--env", default=d.env,
+                   help="Gymnasium id (assemblyzoo/...) or PettingZoo module (wing_auction_v0)")
+    p.add_argument("--algo", default=d.algo, choices=ALGOS, help="the SB3 algorithm")
+    p.add_argument("--steps", type=positive_int, default=d.steps,
+                   help="environment steps to train for")
+    p.add_argument("--seed", type=int, default=d.seed,
+                   help="seed of the model and of the training episodes")
+    p.add_argument("--out", default=d.out,
+                   help="folder for the model (model.zip) and its evaluation (evaluation.json)")
+    p.add_argument("--eval-episodes", type=positive_int, default=d.eval_episodes,
+                   help="held-out evaluation episodes (seeds 10**6 + seed + i)")
+    p.add_argument("--json", metavar="PATH|-", default=None,
+                   help="write the evaluation to PATH, or '-' for stdout")
+
+
+def _run_rl(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from assemblyzoo.cli.common import check_env_id, write_json
+    from assemblyzoo.errors import UsageError
+    from assemblyzoo.training.rl import RLArgs, train
+
+    check_env_id(args.env)
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a folder")
+    result = train(RLArgs(args.env, args.algo, args.steps, args.seed, args.out,
+                          args.eval_episodes))
+    if args.json != "-":
+        from assemblyzoo.jsonio import dumps
+
+        print(dumps({k: v for k, v in result.items() if k != "args"}, indent=1))
+    write_json(result, args.json)
+    return 0

@@ -9,42 +9,39 @@ machine (the planners' budgets are work counts; ``--time-limit`` is a wall-clock
 
 from __future__ import annotations
 
-import argparse
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import (
-    add_json_option,
-    positive_float,
-    positive_int,
-    progress_enabled,
-    write_json,
-)
-
 PAPER = {"runs": 20, "optimal_runs": 17, "optimum_regrasps": 1, "all_regrasps_seconds": 4.0,
          "naive": "over the one-hour limit in 5 of 5 runs"}
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--runs", type=positive_int, default=20,
-                        help="Alg. 1 runs (planner seeds)")
-    parser.add_argument("--seed", type=int, default=0, help="first planner seed")
-    parser.add_argument("--budget", type=positive_int, default=2_000_000,
-                        help="work budget per run (assignments + min-conflicts steps)")
-    parser.add_argument("--time-limit", type=positive_float, default=60.0,
-                        help="wall-clock cap per run (s)")
-    parser.add_argument("--method", choices=("min-conflicts", "backtracking"),
-                        default="min-conflicts", help="local search of Alg. 1 line 9")
-    parser.add_argument("--sampling-seed", type=int, default=0,
-                        help="seed of the grasp / base sampling (the problem instance)")
-    parser.add_argument("--no-cache", action="store_true", help="recompute the tables")
-    parser.add_argument("--plot", default="runs/chair_fig5.png", help="Fig. 5 plot (PNG)")
-    parser.add_argument("--repeats", type=positive_int, default=5,
-                        help="timing repeats of the per-operation solver comparison")
-    add_json_option(parser)
+@dataclass(frozen=True, slots=True)
+class ChairBenchArgs:
+    """Parameters of :func:`run_benchmark` (the options of ``assemblyzoo bench chair``)."""
+
+    runs: int = 20
+    """Alg. 1 runs; planner seeds ``seed .. seed + runs - 1`` (>= 1)"""
+    seed: int = 0
+    """first planner seed"""
+    budget: int = 2_000_000
+    """work budget per run (assignments + min-conflicts steps)"""
+    time_limit: float = 60.0
+    """wall-clock cap per run (s)"""
+    method: str = "min-conflicts"
+    """local search of Alg. 1 line 9: ``min-conflicts`` or ``backtracking``"""
+    sampling_seed: int = 0
+    """seed of the grasp / base sampling (the problem instance)"""
+    no_cache: bool = False
+    """recompute the precomputed tables instead of loading them"""
+    plot: str | None = "runs/chair_fig5.png"
+    """Fig. 5 plot (PNG); None or empty: no plot"""
+    repeats: int = 5
+    """timing repeats of the per-operation solver comparison (>= 1)"""
 
 
 def run_alg1(csp: Any, seed: int, budget: int, time_limit: float, method: str
@@ -156,7 +153,8 @@ def plot_fig5(runs: list[list[dict[str, float]]], optimum: int | None, path: str
     plt.close(fig)
 
 
-def run_benchmark(args: argparse.Namespace) -> dict[str, Any]:
+def run_benchmark(args: ChairBenchArgs, progress: bool = False) -> dict[str, Any]:
+    """Seed A §V-A (Fig. 5): the JSON-ready result; writes the plot when ``args.plot``."""
     from assemblyzoo.envs.chair.problem import build_problem, task_for
     from assemblyzoo.envs.chair.stairs_grid import scaling_params
     from assemblyzoo.planners.csp.cpsat import cpsat_min_regrasps
@@ -165,11 +163,11 @@ def run_benchmark(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"--runs must be >= 1, got {args.runs}")
     t0 = time.perf_counter()
     problem = build_problem(task_for("chair"), scaling_params("chair", args.sampling_seed),
-                            use_cache=not args.no_cache, progress=progress_enabled(args))
+                            use_cache=not args.no_cache, progress=progress)
     load_seconds = time.perf_counter() - t0
     cp = cpsat_min_regrasps(problem.csp, time_limit=120, workers=1)
     runs = []
-    for s in tqdm(range(args.seed, args.seed + args.runs), disable=not progress_enabled(args),
+    for s in tqdm(range(args.seed, args.seed + args.runs), disable=not progress,
                   desc="chair Alg. 1 runs"):
         runs.append(run_alg1(problem.csp, s, args.budget, args.time_limit, args.method))
     finals = [c[-1]["regrasps"] for c in runs]
@@ -219,11 +217,3 @@ def format_table(r: dict[str, Any]) -> str:
         f" CP-SAT x{cmp_['cpsat_over_ours']:.1f}"
         + ("" if pyc is None else f", python-constraint x{pyc:.1f}"),
     ])
-
-
-def run(args: argparse.Namespace) -> int:
-    result = run_benchmark(args)
-    if not args.quiet and args.json != "-":
-        print(format_table(result))
-    write_json(result, args.json)
-    return 0

@@ -9,7 +9,6 @@ policy steps (live agents' turns), episodes, the timed seconds and steps per sec
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -77,30 +76,3 @@ def run_benchmark(args: EnvsBenchArgs) -> dict[str, Any]:
         out["episodes"][name] = r["episodes"]
         out["timed_seconds"][name] = r["seconds"]
     return out
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    from assemblyzoo.cli.common import add_json_option
-
-    d = EnvsBenchArgs()
-    parser.add_argument("--seconds", type=float, default=d.seconds,
-                        help="wall time each env is timed for, in whole episodes "
-                             "(default %(default)s s)")
-    parser.add_argument("--episodes", type=int, default=d.min_episodes,
-                        help="episodes each env plays at least (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=d.seed,
-                        help="seed of the first episode; episode i uses seed + i")
-    add_json_option(parser)
-
-
-def run(args: argparse.Namespace) -> int:
-    from assemblyzoo.cli.common import write_json
-
-    result = run_benchmark(EnvsBenchArgs(seconds=args.seconds, min_episodes=args.episodes,
-                                         seed=args.seed))
-    if not args.quiet and args.json != "-":
-        for k, v in result["steps_per_second"].items():
-            print(f"{k:<36} {v:10.1f} steps/s ({result['steps'][k]} steps, "
-                  f"{result['episodes'][k]} episodes, {result['timed_seconds'][k]:.1f} s)")
-    write_json(result, args.json)
-    return 0

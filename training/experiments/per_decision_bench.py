@@ -14,22 +14,12 @@ case (``leftover_oracle``) when it is available. ``closed_gap_vs_vbs`` is
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
-
-from assemblyzoo.cli.common import (
-    add_json_option,
-    non_negative_int,
-    positive_float,
-    positive_int,
-    progress_enabled,
-    write_json,
-)
 
 
 @dataclass(frozen=True, slots=True)
@@ -229,35 +219,3 @@ def format_table(result: dict[str, Any]) -> str:
                      f"its gap to the bound {100 * o['gap_mean']:.2f} %; methods' gaps: "
                      + ", ".join(f"{k} {100 * v:.1f} %" for k, v in o["method_gap_mean"].items()))
     return "\n".join(lines)
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    d = PerDecisionArgs()
-    parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
-                        help="failure profile set")
-    parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
-    parser.add_argument("--seed", type=int, default=d.seed, help="dataset seed")
-    parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
-                        help="training cases, disjoint from the held-out")
-    parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
-                        help="DAgger iterations (the first rolls in with the expert)")
-    parser.add_argument("--optimum-cases", type=non_negative_int, default=d.optimum_cases,
-                        help="held-out cases also solved by CP-SAT")
-    parser.add_argument("--optimum-limit", type=positive_float, default=d.optimum_limit,
-                        help="CP-SAT seconds per case")
-    parser.add_argument("--rl-steps", type=non_negative_int, default=d.rl_steps,
-                        help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
-                             "learned_rl")
-    add_json_option(parser)
-
-
-def run(args: argparse.Namespace) -> int:
-    params = PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
-                             args.dagger_iterations, args.optimum_cases, args.optimum_limit,
-                             rl_steps=args.rl_steps)
-    result = run_benchmark(params, progress_enabled(args))
-    result.pop("_example")
-    write_json(result, args.json)  # first: a printing problem never loses the result
-    if not args.quiet and args.json != "-":
-        print(format_table(result))
-    return 0

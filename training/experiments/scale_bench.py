@@ -8,54 +8,9 @@ times include waiting for a core).
 
 from __future__ import annotations
 
-import argparse
 from typing import Any
 
 from tqdm import tqdm
-
-from assemblyzoo.cli.common import (
-    add_json_option,
-    int_in,
-    open_backend,
-    positive_int,
-    profile_set,
-    progress_enabled,
-    write_json,
-)
-
-
-def _sizes(text: str) -> list[tuple[int, float]]:
-    """``--sizes``: :func:`parse_sizes`, every size checked (argparse type)."""
-    from assemblyzoo.envs.wing.large_cell import LargeCellSpec
-
-    try:
-        sizes = parse_sizes(text)
-        for pairs, density in sizes:
-            LargeCellSpec(pairs, density)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).removeprefix("--sizes: ")) from None
-    return sizes
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sizes", type=_sizes, default=None,
-                        help="comma-separated PAIRS:DENSITY sizes (default: the sweep in "
-                             "training/scale.py, 2..16 robots, 1 100..20 000 holes)")
-    parser.add_argument("--repeats", type=positive_int, default=5,
-                        help="failure instances per size")
-    parser.add_argument("--profile", type=profile_set, default="ch5-1",
-                        help="failure profile set")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the failure instances")
-    parser.add_argument("--heuristic", type=int_in(0, 31), default=27,
-                        help="SPIA heuristic id 0..31")
-    parser.add_argument("--backend", default="local", choices=["local", "ray"],
-                        help="where the sizes are timed: local processes or Ray tasks")
-    parser.add_argument("--workers", type=positive_int, default=1,
-                        help="local processes, or CPUs of a fresh local Ray cluster")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
-                             "start a local one")
-    add_json_option(parser)
 
 
 def parse_sizes(text: str | None) -> list[tuple[int, float]]:
@@ -123,17 +78,3 @@ def format_table(result: dict[str, Any]) -> str:
                  f"{f(g['two_stage_ms_vs_robots'])}, SPIA {f(g['spia_ms_vs_robots'])}; SPIA vs "
                  f"leftover tasks {f(g['spia_ms_vs_leftover_tasks'])}")
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    sizes = args.sizes if isinstance(args.sizes, list) else parse_sizes(args.sizes)
-    backend = open_backend(args, args.workers)
-    try:
-        result = run_benchmark(sizes, args.repeats, args.profile, args.seed, args.heuristic,
-                               backend, progress_enabled(args))
-    finally:
-        backend.close()
-    if not args.quiet and args.json != "-":
-        print(format_table(result))
-    write_json(result, args.json)
-    return 0

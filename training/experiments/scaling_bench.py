@@ -10,57 +10,36 @@ transfer constraint").
 
 from __future__ import annotations
 
-import argparse
 import multiprocessing as mp
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
-
-from assemblyzoo.cli.common import (
-    add_json_option,
-    non_negative_float,
-    positive_float,
-    positive_int,
-    progress_enabled,
-    write_json,
-)
 
 DEFAULT_PROBLEMS = "stairs-4,stairs-9,stairs-16,stairs-25,grid-2,grid-3"
 
 
-def _problems(text: str) -> list[str]:
-    """``--problems``: comma-separated task names, each checked (argparse type)."""
-    from assemblyzoo.envs.chair.geometry import task_by_name
+@dataclass(frozen=True, slots=True)
+class ScalingBenchArgs:
+    """Parameters of :func:`run_benchmark` (the options of ``assemblyzoo bench scaling``)."""
 
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    if not names:
-        raise argparse.ArgumentTypeError(f"expected comma-separated stairs-N / grid-N, got "
-                                         f"{text!r}")
-    for name in names:
-        try:
-            task_by_name(name)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-    return names
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--problems", type=_problems, default=DEFAULT_PROBLEMS,
-                        help="comma-separated stairs-N / grid-N")
-    parser.add_argument("--runs", type=positive_int, default=10, help="Alg. 1 runs per problem")
-    parser.add_argument("--seed", type=int, default=0, help="first planner seed")
-    parser.add_argument("--time-limit", type=positive_float, default=60.0,
-                        help="wall-clock cap of one Alg. 1 run (s)")
-    parser.add_argument("--naive-limit", type=non_negative_float, default=60.0,
-                        help="wall-clock limit of the naive CSP (s); 0 skips it")
-    parser.add_argument("--cpsat-limit", type=non_negative_float, default=60.0,
-                        help="CP-SAT time limit (s); 0 skips it")
-    parser.add_argument("--budget", type=positive_int, default=10**9,
-                        help="work budget per run")
-    parser.add_argument("--no-cache", action="store_true", help="recompute the tables")
-    add_json_option(parser)
+    problems: tuple[str, ...] = tuple(DEFAULT_PROBLEMS.split(","))
+    """task names, each ``stairs-N`` or ``grid-N`` (seed A Table I rows)"""
+    runs: int = 10
+    """Alg. 1 runs per problem; planner seeds ``seed .. seed + runs - 1``"""
+    seed: int = 0
+    """first planner seed"""
+    time_limit: float = 60.0
+    """wall-clock cap of one Alg. 1 run (s)"""
+    naive_limit: float = 60.0
+    """wall-clock limit of the naive CSP (s); 0 skips it"""
+    cpsat_limit: float = 60.0
+    """CP-SAT time limit (s); 0 skips it"""
+    budget: int = 10**9
+    """work budget per run"""
+    no_cache: bool = False
+    """recompute the precomputed tables instead of loading them"""
 
 
 def _naive_child(csp: Any, queue: Any) -> None:
@@ -86,7 +65,8 @@ def naive_with_limit(csp: Any, limit: float) -> dict[str, Any]:
     return {"naive_seconds": seconds, "naive_regrasps": regrasps, "naive_status": status}
 
 
-def run_problem(name: str, args: argparse.Namespace, progress: bool) -> dict[str, Any]:
+def run_problem(name: str, args: ScalingBenchArgs, progress: bool = False) -> dict[str, Any]:
+    """One row of seed A Table I for the task ``name`` (``args.problems`` is not read)."""
     from assemblyzoo.envs.chair.stairs_grid import TABLE_I, scaling_problem
     from assemblyzoo.planners.csp.anytime import UnsatisfiableError, anytime_regrasp
     from assemblyzoo.planners.csp.cpsat import cpsat_min_regrasps
@@ -144,6 +124,16 @@ def run_problem(name: str, args: argparse.Namespace, progress: bool) -> dict[str
     return row
 
 
+def run_benchmark(args: ScalingBenchArgs, progress: bool = False) -> dict[str, Any]:
+    """Seed A §V-B (Table I): one row per problem of ``args.problems``, in order."""
+    from tqdm import tqdm
+
+    rows = [run_problem(name, args, progress)
+            for name in tqdm(args.problems, disable=not progress, desc="scaling problems")]
+    return {"benchmark": "scaling", "rows": rows, "seed": args.seed,
+            "note": "times are wall-clock seconds on this machine; the paper's are theirs"}
+
+
 def format_table(result: dict[str, Any]) -> str:
     lines = ["Seed A Table I: transfers solved (mean of runs) / total, s per transfer, naive s",
              f"{'problem':<11}{'solved':>14}{'paper':>14}{'s/transfer':>12}{'paper':>8}"
@@ -160,16 +150,3 @@ def format_table(result: dict[str, Any]) -> str:
             f"{p.get('seconds_per_transfer_mean', '-'):>8}{naive:>10}"
             f"{'-' if pn is None else pn:>8}{str(r.get('cpsat_best')):>8}")
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    names = args.problems if isinstance(args.problems, list) else _problems(args.problems)
-    rows = []
-    for name in tqdm(names, disable=not progress_enabled(args), desc="scaling problems"):
-        rows.append(run_problem(name, args, progress_enabled(args)))
-    result = {"benchmark": "scaling", "rows": rows, "seed": args.seed,
-              "note": "times are wall-clock seconds on this machine; the paper's are theirs"}
-    if not args.quiet and args.json != "-":
-        print(format_table(result))
-    write_json(result, args.json)
-    return 0

@@ -9,30 +9,26 @@ DESIGN §3 (seed B §3.4). Wall-clock figures are medians over ``--repeats`` run
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from assemblyzoo.cli.common import (
-    add_json_option,
-    int_in,
-    positive_int,
-    write_json,
-)
 
+@dataclass(frozen=True, slots=True)
+class ScenesBenchArgs:
+    """Parameters of :func:`run_benchmark` (the options of ``assemblyzoo bench scenes``)."""
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--repeats", type=positive_int, default=200,
-                        help="timed calls per figure")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random poses")
-    parser.add_argument("--coa", type=int_in(1, 5), default=1,
-                        help="condition of assembly (1..5)")
-    parser.add_argument("--no-render", action="store_true", help="skip the render timing")
-    add_json_option(parser)
+    repeats: int = 200
+    """timed calls per figure (at least 1 is made)"""
+    seed: int = 0
+    """seed of the random poses"""
+    coa: int = 1
+    """condition of assembly of the wing cell (1..5)"""
+    render: bool = True
+    """time a 640 x 480 render of the wing cell (False: ``render_ms`` is None)"""
 
 
 def _median_seconds(fn: Callable[[int], object], repeats: int) -> float:
@@ -44,7 +40,8 @@ def _median_seconds(fn: Callable[[int], object], repeats: int) -> float:
     return float(np.median(times))
 
 
-def run(args: argparse.Namespace) -> int:
+def run_benchmark(args: ScenesBenchArgs) -> dict[str, Any]:
+    """The JSON-ready figures of issue 3 (see the module docstring)."""
     from assemblyzoo.envs.chair import kinematics as ykin
     from assemblyzoo.envs.collision import CollisionQuery
     from assemblyzoo.envs.rendering import make_renderer, mujoco
@@ -77,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     ik_youbot_s = _median_seconds(lambda i: ykin.youbot_ik(*ytargets[i], yrng), n)
 
     render_s = None
-    if not args.no_render:
+    if args.render:
         model = scene.model
         data = mujoco.MjData(model)
         renderer = make_renderer(model, 640, 480)
@@ -114,12 +111,13 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "coa": args.coa,
     }
-    write_json(result, args.json)
-    if not args.quiet and args.json != "-":
-        print(f"collision {result['collision_us']:.1f} us, IRB-120 IK {result['ik_ms']:.3f} ms,"
-              f" youBot IK {result['ik_youbot_ms']:.3f} ms, render {result['render_ms']} ms",
-              file=sys.stdout)
-        for name, r in per_robot.items():
-            print(f"  {name}: reach map {r['reach_map_fraction']:.3f} vs disc "
-                  f"{r['reach_disc_fraction']:.3f} of {cell.n_holes} holes")
-    return 0
+    return result
+
+
+def format_table(result: dict[str, Any]) -> str:
+    lines = [f"collision {result['collision_us']:.1f} us, IRB-120 IK {result['ik_ms']:.3f} ms,"
+             f" youBot IK {result['ik_youbot_ms']:.3f} ms, render {result['render_ms']} ms"]
+    for name, r in result["reach"].items():
+        lines.append(f"  {name}: reach map {r['reach_map_fraction']:.3f} vs disc "
+                     f"{r['reach_disc_fraction']:.3f} of {result['n_holes']} holes")
+    return "\n".join(lines)

@@ -12,21 +12,11 @@ selector (k SPIA runs per case), reported to show what a few runs buy.
 
 from __future__ import annotations
 
-import argparse
 import functools
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from assemblyzoo.cli.common import (
-    add_json_option,
-    existing_file,
-    int_at_least,
-    positive_int,
-    profile_set,
-    write_json,
-)
 
 #: seed B Table 5.5 (lambda, mean R^2, modes) and Table 5.6 (test efficiency, %)
 THESIS: dict[str, dict[str, Any]] = {
@@ -44,46 +34,6 @@ FOREST_GRID = ({"portfolio_size": 4, "min_samples_leaf": 10},
                {"portfolio_size": 8, "min_samples_leaf": 30},
                {"portfolio_size": 32, "min_samples_leaf": 10},
                {"portfolio_size": 32, "min_samples_leaf": 30})
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", type=existing_file, default=None,
-                        help="a SPIA dataset (Parquet); default: generate --cases cases of "
-                             "--profile")
-    parser.add_argument("--profile", type=profile_set, default="ch5-1",
-                        help="failure profile (ch5-1, ch5-2)")
-    parser.add_argument("--cases", type=positive_int, default=1000, help="cases to generate")
-    parser.add_argument("--seed", type=int, default=0, help="dataset, split and selector seed")
-    parser.add_argument("--folds", type=int_at_least(2), default=5, help="k of the k-fold CV")
-    parser.add_argument("--plot", default=None,
-                        help="Fig. 5.6-like PNG (default runs/selection_<profile>_s<seed>.png)")
-    parser.add_argument("--extended", action="store_true",
-                        help="also a forest on Table 5.3 + the extended tool / reach variables "
-                             "(policies.case_features; regenerates every case from its seed)")
-    parser.add_argument("--synthetic", action="store_true",
-                        help="planted synthetic data instead of SPIA (a smoke test, not seed B)")
-    add_json_option(parser)
-
-
-def _load(args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray, str, str, Any]:
-    from assemblyzoo.policies.features import load_dataset, validate_frame
-
-    if args.data:
-        x, y, frame = load_dataset(args.data)
-        profiles = sorted({str(v) for v in frame["profile"]})
-        return x, y, ",".join(profiles), str(args.data), frame
-    if args.synthetic:
-        from assemblyzoo.policies.synthetic import synthetic_frame
-
-        frame = synthetic_frame(args.cases, args.seed)
-        x, y = validate_frame(frame, "synthetic")
-        return x, y, "synthetic", "synthetic (planted, not seed B)", frame
-    from assemblyzoo.training.datasets import spia_dataset  # the SPIA issue's module
-
-    frame = spia_dataset.generate(args.profile, args.cases, args.seed)
-    source = f"generated spia {args.profile} x {args.cases} seed {args.seed}"
-    x, y = validate_frame(frame, source)
-    return x, y, args.profile, source, frame
 
 
 def tune_forest(x: np.ndarray, y: np.ndarray, n_folds: int, seed: int,
@@ -202,19 +152,3 @@ def format_tables(result: dict[str, Any]) -> str:
     if result["plots"]:
         lines.append("plots: " + ", ".join(result["plots"].values()))
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    x, y, profile, source, frame = _load(args)
-    plot = args.plot or f"runs/selection_{profile.replace(',', '+')}_s{args.seed}.png"
-    extended = None
-    if args.extended:
-        from assemblyzoo.policies.case_features import extended_features_for_frame
-
-        extended = extended_features_for_frame(frame)
-    result = run_benchmark(x, y, profile, args.seed, args.folds, plot, extended=extended)
-    result["source"] = source
-    if not args.quiet and args.json != "-":
-        print(format_tables(result))
-    write_json(result, args.json)
-    return 0

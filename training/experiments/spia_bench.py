@@ -17,7 +17,6 @@ ignored).
 
 from __future__ import annotations
 
-import argparse
 import functools
 import time
 from typing import Any
@@ -25,15 +24,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from assemblyzoo.cli.common import (
-    add_json_option,
-    non_negative_int,
-    open_backend,
-    positive_int,
-    progress_enabled,
-    write_json,
-)
-from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
+from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
 
 #: seed B Table 5.4 (min / avg / max efficiency, %), top heuristic M28 = id 27
 THESIS = {
@@ -45,27 +36,6 @@ THESIS = {
 THESIS_TOP_ID = 27
 #: seed B Table 5.5, "Avg. R^2" at lambda = 0
 THESIS_R2 = {"ch5-1": 0.541, "ch5-2": 0.720}
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
-                        help="failure profile set (seed B Table 5.1)")
-    parser.add_argument("--cases", type=positive_int, default=1000, help="leftover cases")
-    parser.add_argument("--seed", type=int, default=0, help="dataset seed")
-    parser.add_argument("--workers", type=positive_int, default=2,
-                        help="worker processes, or CPUs of a fresh local Ray cluster")
-    parser.add_argument("--timing-cases", type=positive_int, default=50,
-                        help="cases timed with all 32 heuristics (at most --cases)")
-    parser.add_argument("--tool-layout", default=DEFAULT_TOOL_LAYOUT, choices=TOOL_LAYOUTS,
-                        help="the wing's tool layout (DESIGN §3)")
-    parser.add_argument("--ceiling-cases", type=non_negative_int, default=200,
-                        help="cases on which the CP-SAT ceiling is proved (0: none)")
-    parser.add_argument("--backend", default="local", choices=["local", "ray"],
-                        help="where the dataset (and, on ray, the timing) runs")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
-                             "start a local one")
-    add_json_option(parser)
 
 
 def _stats(values: np.ndarray) -> dict[str, float]:
@@ -275,17 +245,3 @@ def format_table(result: dict[str, Any]) -> str:
                      f"{d['drilling_s']:.0f} + waits {d['waits_s']:.0f} + tool changes "
                      f"{d['tool_changes_s']:.0f} (ideal t_min {d['ideal_s']:.0f} s)")
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    backend = open_backend(args, args.workers)
-    try:
-        result = run_benchmark(args.profile, args.cases, args.seed, args.workers,
-                               args.timing_cases, progress_enabled(args), backend,
-                               args.tool_layout, args.ceiling_cases)
-    finally:
-        backend.close()
-    if not args.quiet and args.json != "-":
-        print(format_table(result))
-    write_json(result, args.json)
-    return 0

@@ -1,0 +1,2 @@
+"""The command lines of the benches: argparse, ``--json`` and progress over the library
+functions in ``training/experiments/`` (DESIGN §8)."""

@@ -1,0 +1,48 @@
+"""``assemblyzoo bench per-decision``: its options, ``--json`` and progress switches over
+``training/experiments/per_decision_bench.py``."""
+
+from __future__ import annotations
+
+import argparse
+
+from assemblyzoo.cli.common import (
+    add_json_option,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
+from assemblyzoo.training.experiments import per_decision_bench as lib
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    d = lib.PerDecisionArgs()
+    parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
+                        help="failure profile set")
+    parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
+    parser.add_argument("--seed", type=int, default=d.seed, help="dataset seed")
+    parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
+                        help="training cases, disjoint from the held-out")
+    parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
+                        help="DAgger iterations (the first rolls in with the expert)")
+    parser.add_argument("--optimum-cases", type=non_negative_int, default=d.optimum_cases,
+                        help="held-out cases also solved by CP-SAT")
+    parser.add_argument("--optimum-limit", type=positive_float, default=d.optimum_limit,
+                        help="CP-SAT seconds per case")
+    parser.add_argument("--rl-steps", type=non_negative_int, default=d.rl_steps,
+                        help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
+                             "learned_rl")
+    add_json_option(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
+                             args.dagger_iterations, args.optimum_cases, args.optimum_limit,
+                             rl_steps=args.rl_steps)
+    result = lib.run_benchmark(params, progress_enabled(args))
+    result.pop("_example")
+    write_json(result, args.json)  # first: a printing problem never loses the result
+    if not args.quiet and args.json != "-":
+        print(lib.format_table(result))
+    return 0

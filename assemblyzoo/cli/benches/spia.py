@@ -1,0 +1,52 @@
+"""``assemblyzoo bench spia``: its options, ``--json`` and progress switches over
+``training/experiments/spia_bench.py``."""
+
+from __future__ import annotations
+
+import argparse
+
+from assemblyzoo.cli.common import (
+    add_json_option,
+    non_negative_int,
+    open_backend,
+    positive_int,
+    progress_enabled,
+    write_json,
+)
+from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
+from assemblyzoo.training.experiments import spia_bench as lib
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
+                        help="failure profile set (seed B Table 5.1)")
+    parser.add_argument("--cases", type=positive_int, default=1000, help="leftover cases")
+    parser.add_argument("--seed", type=int, default=0, help="dataset seed")
+    parser.add_argument("--workers", type=positive_int, default=2,
+                        help="worker processes, or CPUs of a fresh local Ray cluster")
+    parser.add_argument("--timing-cases", type=positive_int, default=50,
+                        help="cases timed with all 32 heuristics (at most --cases)")
+    parser.add_argument("--tool-layout", default=DEFAULT_TOOL_LAYOUT, choices=TOOL_LAYOUTS,
+                        help="the wing's tool layout (DESIGN §3)")
+    parser.add_argument("--ceiling-cases", type=non_negative_int, default=200,
+                        help="cases on which the CP-SAT ceiling is proved (0: none)")
+    parser.add_argument("--backend", default="local", choices=["local", "ray"],
+                        help="where the dataset (and, on ray, the timing) runs")
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
+                             "start a local one")
+    add_json_option(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    backend = open_backend(args, args.workers)
+    try:
+        result = lib.run_benchmark(args.profile, args.cases, args.seed, args.workers,
+                                   args.timing_cases, progress_enabled(args), backend,
+                                   args.tool_layout, args.ceiling_cases)
+    finally:
+        backend.close()
+    if not args.quiet and args.json != "-":
+        print(lib.format_table(result))
+    write_json(result, args.json)
+    return 0

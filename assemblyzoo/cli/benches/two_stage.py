@@ -1,0 +1,57 @@
+"""``assemblyzoo bench two-stage``: its options, ``--json`` and progress switches over
+``training/experiments/two_stage_bench.py``."""
+
+from __future__ import annotations
+
+import argparse
+
+from assemblyzoo.cli.common import (
+    add_json_option,
+    fraction,
+    int_list_in,
+    open_backend,
+    positive_int,
+    profile_set,
+    progress_enabled,
+    write_json,
+)
+from assemblyzoo.training.experiments import two_stage_bench as lib
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cases", type=positive_int, default=100,
+                        help="failure instances per COA")
+    parser.add_argument("--coas", type=int_list_in(1, 5), default="1,2,3,4,5",
+                        help="comma-separated COAs (1..5)")
+    parser.add_argument("--profile", type=profile_set, default="ch4-1",
+                        help="failure profile set (ch4-1..ch4-5, ch5-1, ch5-2)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the failure instances")
+    parser.add_argument("--overlap-fraction", type=fraction, default=None,
+                        help="share of the overlap region relegated to the leftover stage "
+                             "(envs/wing/two_stage.py PlanParams; default: its default)")
+    parser.add_argument("--backend", default="local", choices=["local", "ray"],
+                        help="where the cases run: this process, or Ray tasks (one per COA "
+                             "and chunk of failure instances)")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="local processes (None: 1, this process), or CPUs of a fresh "
+                             "local Ray cluster (None: all)")
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
+                             "start a local one")
+    add_json_option(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    coas = args.coas if isinstance(args.coas, list) else int_list_in(1, 5)(args.coas)
+    workers = args.workers if args.workers is not None else (1 if args.backend == "local"
+                                                             else None)
+    backend = open_backend(args, workers)
+    try:
+        result = lib.run_benchmark(args.cases, coas, args.profile, args.seed,
+                                   progress_enabled(args), backend, args.overlap_fraction)
+    finally:
+        backend.close()
+    if not args.quiet and args.json != "-":
+        print(lib.format_table(result))
+    write_json(result, args.json)
+    return 0
