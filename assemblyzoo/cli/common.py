@@ -156,6 +156,13 @@ def profile_sets(text: str) -> list[str]:
 
 # -- checks that involve several options or the environment
 
+def add_address_option(parser: argparse.ArgumentParser) -> None:
+    """``--address``: the Ray cluster of ``--backend ray`` (one help text for every command)."""
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
+                             "start a local one")
+
+
 def check_backend_options(args: argparse.Namespace) -> None:
     """``--address`` names a Ray cluster: it needs ``--backend ray``."""
     if getattr(args, "address", None) is not None and getattr(args, "backend", "local") != "ray":

@@ -12,6 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from assemblyzoo.cli.common import add_address_option
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", choices=["spia"], help="the dataset to generate")
@@ -23,8 +25,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="the Parquet file to write")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the chunks run: local processes or a Ray cluster")
-    parser.add_argument("--address", default=None,
-                        help="a running Ray cluster (with --backend ray; default: a local one)")
+    add_address_option(parser)
     parser.add_argument("--workers", type=int, default=1,
                         help="worker processes (local) or CPUs of a local Ray cluster")
     parser.add_argument("--resume", action="store_true",

@@ -13,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     add_json_option,
     check_backend_options,
     existing_path,
@@ -43,9 +44,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="local processes, or CPUs of a fresh local Ray cluster")
     parser.add_argument("--backend", default=d.backend, choices=["local", "ray"],
                         help="where the cases run: local processes or Ray tasks")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); "
-                             "default: start a local one")
+    add_address_option(parser)
     parser.add_argument("--folds", type=int_at_least(2), default=d.folds,
                         help="k of the selection CV")
     parser.add_argument("--out", default=d.out, help="run folder")

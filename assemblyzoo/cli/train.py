@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     existing_file,
     non_negative_float,
     non_negative_int,
@@ -49,9 +50,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="local processes, or CPUs of a fresh local Ray cluster")
     q.add_argument("--backend", default="local", choices=["local", "ray"],
                    help="where the expert labels are computed")
-    q.add_argument("--address", default=None,
-                   help="Ray cluster address (e.g. auto; needs --backend ray); default: start "
-                        "a local one")
+    add_address_option(q)
     q.add_argument("--chunk", type=positive_int, default=10,
                    help="cases per task and per part file")
     q.add_argument("--resume", action="store_true",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     add_json_option,
     int_in,
     open_backend,
@@ -45,9 +46,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="where the sizes are timed: local processes or Ray tasks")
     parser.add_argument("--workers", type=positive_int, default=1,
                         help="local processes, or CPUs of a fresh local Ray cluster")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
-                             "start a local one")
+    add_address_option(parser)
     add_json_option(parser)
 
 

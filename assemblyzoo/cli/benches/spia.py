@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     add_json_option,
     non_negative_int,
     open_backend,
@@ -32,9 +33,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="cases on which the CP-SAT ceiling is proved (0: none)")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the dataset (and, on ray, the timing) runs")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
-                             "start a local one")
+    add_address_option(parser)
     add_json_option(parser)
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     add_json_option,
     fraction,
     int_list_in,
@@ -35,9 +36,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local processes (None: 1, this process), or CPUs of a fresh "
                              "local Ray cluster (None: all)")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address (e.g. auto; needs --backend ray); default: "
-                             "start a local one")
+    add_address_option(parser)
     add_json_option(parser)
 
 
