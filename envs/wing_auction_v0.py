@@ -5,20 +5,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
-from pettingzoo import AECEnv, ParallelEnv
 
-from assemblyzoo.envs.actions import (
-    PZ_RENDER_MODES,
-    StrictOrderEnforcingWrapper,
-    check_action,
-    check_render_mode,
-    ended_error,
-)
+from assemblyzoo.envs.turn_based import PZ_RENDER_MODES, TurnBasedEnv, pettingzoo_forms
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
-from assemblyzoo.errors import InvalidActionError
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
@@ -78,8 +69,8 @@ DOC = """
     ## Arguments
     ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``dense_weight`` (float >= 0),
     ``max_rounds`` (int, bidding rounds: Alg. 2's count, initialisation steps excluded),
-    ``max_cycles`` (int, default 10 000: steps, i.e. cycles of this turn-based game, one acting
-    agent each in both forms; PettingZoo's utilities set it), ``shaping_weight`` (float >= 0),
+    ``max_cycles`` (int, default 10 000: cycles, one step of the auction each, in both forms;
+    PettingZoo's utilities set it), ``shaping_weight`` (float >= 0),
     ``shaping_base`` (id, default 5), ``observe_outcomes`` (bool, default True: the
     per-heuristic outcome blocks and the distinct-outcome mask; False keeps only the first 23
     entries non-zero and is about 9x faster per step), ``case_seeds`` (None: a fresh case per
@@ -101,16 +92,21 @@ DOC = """
       ``observe_outcomes``, ``case_seeds``, ``masked_action`` and the shaping term.
     * v0, revised with the PettingZoo conventions (issue 15): ``max_cycles`` (truncation), the
       "human" render mode, and a step after the end raises ``EpisodeEndedError``.
+    * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's
+      conversion of the parallel form, so every agent steps once per cycle (it gave turns to
+      the bidder only), rewards arrive at the end of each cycle, and ``raw_env`` wraps
+      ``raw_parallel_env``.
 """
 
 
-def _check_action(action: Any) -> int:
-    return check_action(action, N_HEURISTICS)
+class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
+    __doc__ = ("SPIA bidding rounds of the wing cell, as a parallel game: every agent submits\n"
+               "    a heuristic each step and the round uses the next bidder's (the others are\n"
+               "    validated and otherwise ignored; ``observation[0]`` says who bids).\n" + DOC)
 
-
-class _Base:
     metadata = {"name": "wing_auction_v0", "render_modes": PZ_RENDER_MODES,
                 "is_parallelizable": True, "render_fps": 2}
+    masked_modes = ("equivalent", "raise")
 
     def __init__(self, profile: str = "ch5-1", coa: int = 1, dense_weight: float = 0.0,
                  max_rounds: int = 2000, render_mode: str | None = None,
@@ -119,18 +115,13 @@ class _Base:
                  shaping_base: int = 5, max_cycles: int = 10_000) -> None:
         if profile not in ("ch5-1", "ch5-2"):
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
-        check_render_mode(render_mode, self.metadata["render_modes"])
-        if not dense_weight >= 0 or max_rounds < 1 or max_cycles < 1:
-            raise ValueError("dense_weight must be >= 0, max_rounds and max_cycles >= 1")
+        if not dense_weight >= 0 or max_rounds < 1:
+            raise ValueError("dense_weight must be >= 0 and max_rounds >= 1")
+        self._setup(masked_action=masked_action, render_mode=render_mode,
+                    max_cycles=max_cycles)
         self.profile, self.coa, self.dense_weight = profile, coa, float(dense_weight)
-        self.max_rounds, self.max_cycles = max_rounds, int(max_cycles)
-        self.render_mode = render_mode
-        self._cycles = 0  # steps played in this episode
+        self.max_rounds = max_rounds
         self.observe_outcomes = bool(observe_outcomes)
-        if masked_action not in ("equivalent", "raise"):
-            raise ValueError(f"masked_action must be 'equivalent' or 'raise', "
-                             f"got {masked_action!r}")
-        self.masked_action = masked_action
         if not shaping_weight >= 0 or not 0 <= int(shaping_base) < N_HEURISTICS:
             raise ValueError("shaping_weight must be >= 0 and shaping_base a heuristic id")
         self.shaping = (float(shaping_weight), int(shaping_base))
@@ -138,13 +129,8 @@ class _Base:
         if self.case_seeds is not None and not self.case_seeds:
             raise ValueError("case_seeds must be None or a non-empty sequence of seeds")
         self.possible_agents = list(AGENTS)
-        self._obs_space = gymnasium.spaces.Dict({
-            "observation": gymnasium.spaces.Box(0.0, OBS_HIGH, (OBS_SIZE,), np.float32),
-            "action_mask": gymnasium.spaces.Box(0, 1, (N_HEURISTICS,), np.int8)})
-        self._act_space = gymnasium.spaces.Discrete(N_HEURISTICS)
-        self.core: AuctionCore | None = None
+        self._spaces(OBS_SIZE, N_HEURISTICS, high=OBS_HIGH)
         self._np_random, _ = seeding.np_random(None)
-        self._scene: Any = None
 
     @property
     def _c(self) -> AuctionCore:
@@ -152,145 +138,53 @@ class _Base:
             raise RuntimeError("call reset() before using the env")
         return self.core
 
-    def observation_space(self, agent: str) -> gymnasium.spaces.Space:
-        return self._obs_space
-
-    def action_space(self, agent: str) -> gymnasium.spaces.Space:
-        return self._act_space
-
-    def _new_core(self, seed: int | None) -> None:
+    def _new_core(self, seed: int | None) -> AuctionCore:
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-        self._cycles = 0
-        self.core = AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight,
-                                    self.case_seeds, self.observe_outcomes, self.shaping)
+        return AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight,
+                               self.case_seeds, self.observe_outcomes, self.shaping)
 
-    def _obs(self, agent: str) -> dict[str, np.ndarray]:
-        k = AGENTS.index(agent)
-        return {"observation": self._c.observation(k), "action_mask": self._c.action_mask(k)}
-
-    def _zero_terms(self) -> dict[str, float]:
+    def _reset_info(self) -> dict[str, float]:
         terms = {"reward_efficiency": 0.0, "reward_makespan": 0.0}
         if self.shaping[0] > 0:
             terms["reward_shaping"] = 0.0
         return terms
 
-    def _terms(self, heuristic_id: int) -> dict[str, float]:
-        if self.masked_action == "raise" and not self._c.action_mask()[heuristic_id]:
-            reps = np.flatnonzero(self._c.action_mask()).tolist()
-            raise InvalidActionError(f"action {heuristic_id} is masked: this decision's "
-                                     f"distinct outcomes are those of heuristics {reps}")
-        terms = self._c.step(heuristic_id)
-        self._cycles += 1
-        return {f"reward_{k}": float(v) for k, v in terms.items()}
+    def _actors(self) -> tuple[int, ...]:
+        return (self._c.bidder(),)
 
-    def _truncated(self) -> bool:
-        return (self._c.auction.stats.rounds >= self.max_rounds
-                or self._cycles >= self.max_cycles)
+    def _observation(self, k: int) -> np.ndarray:
+        return self._c.observation(k)
 
-    def render(self) -> Any:
-        if self.render_mode is None or self.core is None:
-            return None
-        if self.render_mode == "human":
-            print(self._c.ansi())
-            return None
-        if self.render_mode == "ansi":
-            return self._c.ansi()
+    def _mask(self, k: int) -> np.ndarray:
+        return self._c.action_mask(k)
+
+    def _masked_message(self, k: int, action: int) -> str:
+        reps = np.flatnonzero(self._c.action_mask(k)).tolist()
+        return f"this decision's distinct outcomes are those of heuristics {reps}"
+
+    def _play(self, actions: dict[int, int], masked: set[int]
+              ) -> tuple[dict[str, float], dict[str, Any]]:
+        """The bidder's round ("equivalent": a masked id has its class's outcome)."""
+        terms = self._c.step(actions[self._c.bidder()])
+        return {f"reward_{k}": float(v) for k, v in terms.items()}, {}
+
+    def _done(self) -> bool:
+        return self._c.done
+
+    def _core_truncated(self) -> bool:
+        return self._c.auction.stats.rounds >= self.max_rounds
+
+    def _ansi(self) -> str:
+        return self._c.ansi()
+
+    def _render_rgb(self) -> Any:
         from assemblyzoo.envs.wing.viewer import render_targets
 
         image, self._scene = render_targets(self._c.case_cell(), self._c.current_targets(),
                                             self._scene)
         return image
 
-    def close(self) -> None:
-        self._scene = None
 
-
-class raw_env(_Base, AECEnv):  # noqa: N801  (PettingZoo naming)
-    __doc__ = "SPIA bidding rounds of the wing cell, as an AEC game.\n" + DOC
-
-    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
-        self._new_core(seed)
-        self.agents = list(self.possible_agents)
-        self.rewards = dict.fromkeys(self.agents, 0.0)
-        self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
-        self.terminations = dict.fromkeys(self.agents, False)
-        self.truncations = dict.fromkeys(self.agents, False)
-        self.infos = {a: self._zero_terms() for a in self.agents}
-        if self._c.done:  # a case without leftovers: nothing to bid for
-            self.terminations = dict.fromkeys(self.agents, True)
-            self.agent_selection = self.agents[0]
-        else:
-            self.agent_selection = AGENTS[self._c.bidder()]
-
-    def observe(self, agent: str) -> dict[str, np.ndarray]:
-        return self._obs(agent)
-
-    def step(self, action: Any) -> None:
-        if self.core is None or not self.agents:
-            raise ended_error("wing_auction_v0", self.core is not None)
-        agent = self.agent_selection
-        if self.terminations[agent] or self.truncations[agent]:
-            self._was_dead_step(action)
-            return
-        heuristic_id = _check_action(action)
-        self._cumulative_rewards[agent] = 0.0
-        terms = self._terms(heuristic_id)
-        reward = sum(terms.values())
-        self.rewards = dict.fromkeys(self.agents, reward)
-        self.infos = {a: dict(terms) for a in self.agents}
-        if self._c.done:
-            self.terminations = dict.fromkeys(self.agents, True)
-        elif self._truncated():
-            self.truncations = dict.fromkeys(self.agents, True)
-        else:
-            self.agent_selection = AGENTS[self._c.bidder()]
-        self._accumulate_rewards()
-        if self.render_mode == "human":
-            self.render()
-
-
-class raw_parallel_env(_Base, ParallelEnv):  # noqa: N801
-    __doc__ = ("SPIA bidding rounds of the wing cell, as a parallel game: every agent submits\n"
-               "    a heuristic each step and the round uses the next bidder's (the others are\n"
-               "    validated and otherwise ignored; ``observation[0]`` says who bids).\n" + DOC)
-
-    def reset(self, seed: int | None = None, options: dict | None = None
-              ) -> tuple[dict[str, Any], dict[str, Any]]:
-        self._new_core(seed)
-        self.agents = [] if self._c.done else list(self.possible_agents)
-        return ({a: self._obs(a) for a in self.agents},
-                {a: self._zero_terms() for a in self.agents})
-
-    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        if self.core is None or not self.agents:
-            raise ended_error("wing_auction_v0", self.core is not None)
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"actions missing for agents {missing}")
-        checked = {a: _check_action(actions[a]) for a in self.agents}
-        bidder = AGENTS[self._c.bidder()]
-        terms = self._terms(checked[bidder])
-        reward = sum(terms.values())
-        done = self._c.done
-        trunc = not done and self._truncated()
-        obs = {a: self._obs(a) for a in self.agents}
-        out = (obs, dict.fromkeys(self.agents, reward), dict.fromkeys(self.agents, done),
-               dict.fromkeys(self.agents, trunc), {a: dict(terms) for a in self.agents})
-        if done or trunc:
-            self.agents = []
-        if self.render_mode == "human":
-            self.render()
-        return out
-
-
-def env(**kwargs: Any) -> AECEnv:
-    """The AEC env with an order-enforcing wrapper that raises on a step after the end. (No
-    AssertOutOfBoundsWrapper: the env itself rejects an out-of-space action with the
-    documented ``ValueError``.)"""
-    return StrictOrderEnforcingWrapper(raw_env(**kwargs))
-
-
-def parallel_env(**kwargs: Any) -> ParallelEnv:
-    """The parallel form (native: the round uses the next bidder's action)."""
-    return raw_parallel_env(**kwargs)
+raw_env, env, parallel_env = pettingzoo_forms(
+    raw_parallel_env, "SPIA bidding rounds of the wing cell, as an AEC game.\n" + DOC)

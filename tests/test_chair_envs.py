@@ -136,6 +136,8 @@ def test_chair_anytime__dict_observation_carries_the_mask():
 
 
 def _play_assembly(e, policy, seed):
+    """Every agent steps once per cycle; the holder's action is played, the others pass (their
+    mask offers regrasp only, so a mask-respecting policy never pays the penalty)."""
     e.reset(seed=seed)
     ret, last = 0.0, {}
     for agent in e.agent_iter():
@@ -143,9 +145,22 @@ def _play_assembly(e, policy, seed):
         ret += r if agent == e.possible_agents[0] else 0.0
         last = info
         if not (term or trunc):
-            assert agent == e.possible_agents[e.unwrapped.core.holder()]
+            holder = agent == e.possible_agents[e.unwrapped.core.holder()]
+            assert obs["observation"][0] == holder
+            if not holder:
+                assert obs["action_mask"].tolist() == [1] + [0] * (len(obs["action_mask"]) - 1)
         e.step(None if term or trunc else policy(obs["observation"], obs["action_mask"]))
+    assert last["reward_invalid"] == 0.0
     return ret, last
+
+
+def _cycle(e, holder_action, others=0):
+    """One cycle of the AEC form: the holder plays ``holder_action``, the others ``others``;
+    returns the holder."""
+    holder = e.possible_agents[e.core.holder()]
+    for _ in e.possible_agents:
+        e.step(holder_action if e.agent_selection == holder else others)
+    return holder
 
 
 def test_chair_assembly__always_regrasp_keeps_the_all_regrasps_plan():
@@ -165,9 +180,9 @@ def test_chair_assembly__reward_terms_add_up_and_plans_satisfy_honoured_transfer
         e.reset(seed=5)
         total = 0.0
         while not all(e.terminations.values()):
-            agent = e.agent_selection
-            obs = e.observe(agent)
-            e.step(policy(obs["observation"], obs["action_mask"]))
+            holder = e.possible_agents[e.core.holder()]
+            obs = e.observe(holder)
+            agent = _cycle(e, policy(obs["observation"], obs["action_mask"]))
             info = e.infos[agent]
             assert e.rewards[agent] == sum(info[t] for t in TERMS)
             assert violated_constraints(csp, e.core.plan, e.core.imposed) == []
@@ -186,11 +201,22 @@ def test_chair_assembly__masked_actions_raise_or_cost_the_penalty():
         e.step(masked)
     p = chair_assembly_v0.raw_env(masked_action="penalty", invalid_penalty=0.25)
     p.reset(seed=0)
-    agent = p.agent_selection
-    p.step(masked)
+    agent = _cycle(p, masked)
     assert p.infos[agent]["reward_invalid"] == -0.25 and p.infos[agent]["choice"] == "regrasp"
-    other = next(a for a in p.agents if a != p.agent_selection)
+    other = next(a for a in p.agents if a != p.possible_agents[p.core.holder()])
     assert p.observe(other)["action_mask"].tolist() == [1, 0, 0, 0]
+    _cycle(p, 0, others=1)  # a non-holder's masked action costs the penalty too
+    assert p.infos[agent]["reward_invalid"] == -0.25 * (len(p.possible_agents) - 1)
+
+
+def test_chair_assembly__a_non_holder_cannot_play_a_masked_action_in_raise_mode():
+    e = chair_assembly_v0.raw_env(masked_action="raise")
+    e.reset(seed=0)
+    holder = e.possible_agents[e.core.holder()]
+    if e.agent_selection == holder:
+        e.step(0)
+    with pytest.raises(InvalidActionError, match="does not hold the assembly"):
+        e.step(1)
 
 
 def test_chair_assembly__default_masked_action_is_the_penalty():
@@ -198,8 +224,8 @@ def test_chair_assembly__default_masked_action_is_the_penalty():
     action costs invalid_penalty instead of raising."""
     e = chair_assembly_v0.raw_env()
     e.reset(seed=0)
-    agent = e.agent_selection
-    e.step(int(np.flatnonzero(e.observe(agent)["action_mask"] == 0)[0]))
+    holder = e.possible_agents[e.core.holder()]
+    agent = _cycle(e, int(np.flatnonzero(e.observe(holder)["action_mask"] == 0)[0]))
     assert e.infos[agent]["reward_invalid"] == -0.1 and e.infos[agent]["choice"] == "regrasp"
 
 

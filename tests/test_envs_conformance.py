@@ -3,9 +3,8 @@
 Every env runs PettingZoo's ``api_test``, ``parallel_api_test``, ``seed_test``,
 ``parallel_seed_test``, ``render_test`` and ``performance_benchmark`` (about 5 s per env, its
 own fixed loop) or Gymnasium's and SB3's ``check_env`` with its default constructor
-arguments. PettingZoo's ``max_cycles_test`` cannot pass on these envs (see
-``test_pettingzoo_max_cycles_test__fails_only_where_the_game_cannot_meet_it``); the
-``max_cycles`` convention it checks is tested directly instead.
+arguments, and ``max_cycles_test`` (the turn-based forms of envs/turn_based.py give every
+agent one step per cycle).
 """
 
 import hashlib
@@ -90,37 +89,19 @@ def test_pettingzoo_performance_benchmark__runs_with_default_arguments(module, c
     assert turns > 0
 
 
-#: where PettingZoo's max_cycles_test fails, and why no env of this game can pass it: the
-#: AEC half needs every agent to act exactly max_cycles times, but the turn-based AEC forms
-#: give the turn to the game's next actor (SPIA's next bidder, the robot holding the chair:
-#: DESIGN §6); the parallel half needs an episode of at least 4 steps, and a mobility case
-#: has at most 3-4 re-optimisation events.
-#: The utility samples from unseeded action spaces, so which per-agent count it checks
-#: first (the most or the median turns) varies from run to run; both are the turn order.
-AGENT_COUNTS = ("max_cycles == np.max(agent_counts) - 1",
-                "max_cycles == np.median(agent_counts) - 1")
-MAX_CYCLES_TEST_FAILS_AT = {
-    "assemblyzoo.envs.wing_auction_v0": AGENT_COUNTS,
-    "assemblyzoo.envs.chair_assembly_v0": AGENT_COUNTS,
-    "assemblyzoo.envs.wing_mobility_v0": ("max_cycles == pstep",),
-}
-
-
 @pytest.mark.parametrize("module", PZ_MODULES)
-def test_pettingzoo_max_cycles_test__fails_only_where_the_game_cannot_meet_it(module):
-    """Both forms take ``max_cycles`` and run to their end under it; the utility fails at
-    the assertion named above and nowhere else (a TypeError, a crash or an episode that
-    ignores max_cycles would fail elsewhere)."""
-    with pytest.raises(AssertionError) as err:
+def test_pettingzoo_max_cycles_test__passes_with_default_arguments(module):
+    """Every agent steps once per cycle (envs/turn_based.py): PettingZoo's own utility holds.
+    It samples unseeded cases and actions, so it runs a few times."""
+    for _ in range(3):
         max_cycles_test(_pz(module))
-    assert str(err.traceback[-1].statement).strip() in {
-        f"assert {s}" for s in MAX_CYCLES_TEST_FAILS_AT[module]}
 
 
 @pytest.mark.parametrize("module", PZ_MODULES)
 @pytest.mark.parametrize("max_cycles", [1, 2])
 def test_max_cycles__truncates_both_forms_after_that_many_cycles(module, max_cycles):
-    """A cycle of these turn-based games is one step (one acting agent) in both forms."""
+    """A cycle of these turn-based games is one decision in both forms: one parallel step,
+    one step of every agent in the AEC form."""
     m = _pz(module)
     p = m.parallel_env(max_cycles=max_cycles)
     obs, _ = p.reset(seed=3)
@@ -143,8 +124,7 @@ def test_max_cycles__truncates_both_forms_after_that_many_cycles(module, max_cyc
         else:
             e.step(int(rng.choice(np.flatnonzero(o["action_mask"]))))
             live += 1
-    cycles = live // len(e.possible_agents) if module.endswith("mobility_v0") else live
-    assert cycles == max_cycles and truncated == set(e.possible_agents)
+    assert live == max_cycles * len(e.possible_agents) and truncated == set(e.possible_agents)
 
 
 def _finish_aec(e, rng):
@@ -171,8 +151,7 @@ def test_every_env__stepping_a_finished_episode_raises(name):
         e.step(0)  # a reset makes it usable again
         return
     m = _pz(name)
-    # raw_env is the AEC env itself, except in wing_mobility_v0 (Parallel-native)
-    for make in (m.env,) if name.endswith("mobility_v0") else (m.env, m.raw_env):
+    for make in (m.env, m.raw_env):  # raw_env: the AEC form without the wrapper
         e = make()
         e.reset(seed=2)
         _finish_aec(e, rng)
@@ -381,7 +360,7 @@ def test_wing_mobility_aec__checks_each_agents_action_when_it_steps(masked_actio
     def mask():
         return np.asarray(e.observe(e.agent_selection)["action_mask"])
 
-    e = wing_mobility_v0.env(masked_action=masked_action)
+    e = wing_mobility_v0.env(masked_action=masked_action, start="nominal")
     e.reset(seed=1)
     first = e.agent_selection
     with pytest.raises(ValueError, match=first):
@@ -413,8 +392,12 @@ def test_masked_actions__raise_invalid_action_error(name):
     else:
         e = _raise_kwargs(_pz(name).env)
         e.reset(seed=0)
+        for _ in range(40):  # the first agent whose mask excludes something (a turn passes)
+            mask = np.asarray(e.observe(e.agent_selection)["action_mask"])
+            if not mask.all() or not e.agents:
+                break
+            e.step(int(np.flatnonzero(mask)[0]))
         masked = np.flatnonzero(np.asarray(e.observe(e.agent_selection)["action_mask"]) == 0)
-
         step = e.step  # at once, AEC views of parallel envs included
     if len(masked) == 0:
         pytest.skip(f"{name}: every action is valid in its first state (mask of ones)")
@@ -453,7 +436,8 @@ def test_reward_terms__add_up_to_the_reward():
     e.reset(seed=2)
     steps = 0
     while not any(e.terminations.values()) and not any(e.truncations.values()):
-        e.step(3)
+        for _ in e.possible_agents:  # one cycle: the rewards come at its end
+            e.step(3)
         steps += 1
         for a in e.agents:
             terms = [v for k, v in e.infos[a].items() if k.startswith("reward_")]

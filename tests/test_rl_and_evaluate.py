@@ -202,3 +202,23 @@ def test_envs_bench_cli__json_keys(capsys):
     out = json.loads(capsys.readouterr().out)
     assert {"steps_per_second", "steps", "episodes", "timed_seconds", "seconds"} <= set(out)
     assert main(["bench", "envs", "--seconds", "0"]) == 2
+
+
+def test_fixed_policy__passes_where_an_agent_does_not_act():
+    """chair_assembly_v0 gives every youBot a turn per cycle; fixed:1 plays 1 for the holder
+    and the pass (regrasp, its only unmasked action) for the others: no penalty is charged."""
+    from assemblyzoo.envs import chair_assembly_v0
+
+    act = make_policy("fixed:1")
+    e = chair_assembly_v0.env()
+    e.reset(seed=0)
+    invalid = 0.0
+    for agent in e.agent_iter():
+        obs, _, term, trunc, info = e.last()
+        if agent == e.possible_agents[-1]:
+            invalid += info["reward_invalid"]
+        holder = not (term or trunc) and agent == e.possible_agents[e.unwrapped.core.holder()]
+        a = None if term or trunc else act(e.unwrapped, obs)
+        assert a is None or a == (1 if holder else 0)
+        e.step(a)
+    assert invalid == 0.0

@@ -79,7 +79,7 @@ def test_reset_seed__restores_the_initial_state() -> None:
 
 
 def test_invalid_actions__documented_errors() -> None:
-    env = wm.parallel_env(**KW, masked_action="raise")
+    env = wm.parallel_env(**KW, masked_action="raise", start="nominal")
     obs, _ = env.reset(seed=1)
     good = _policy(env, obs, np.random.default_rng(0))
     a = env.agents[0]
@@ -99,10 +99,10 @@ def test_invalid_actions__documented_errors() -> None:
 
 def test_masked_action_penalty__stays_put_and_is_charged() -> None:
     assert wm.parallel_env().masked_action == "penalty"  # the default since issue 15
-    env = wm.parallel_env(**KW, invalid_penalty=0.5)
+    env = wm.parallel_env(**KW, invalid_penalty=0.5, start="nominal")
     obs, _ = env.reset(seed=1)
     acts = {a: int(np.flatnonzero(obs[a]["action_mask"] == 0)[0])
-            if (obs[a]["action_mask"] == 0).any() else env._index(int(a[-1]))
+            if (obs[a]["action_mask"] == 0).any() else env.core.index(int(a[-1]))
             for a in env.agents}
     n_bad = sum(not obs[a]["action_mask"][v] for a, v in acts.items())
     _, rew, _, _, info = env.step(acts)
@@ -127,22 +127,50 @@ def test_rewards__named_terms_sum_exactly_and_render_ansi() -> None:
 
 @pytest.mark.parametrize("rails", ["all", "one"])
 def test_staying_put__reproduces_citysplit_without_mobility(rails) -> None:
+    """Staying put at the start (nominal bases) and at every event is CitySplit alone."""
     env = wm.parallel_env(**{**KW, "rails": rails, "max_events": 3})
     obs, _ = env.reset(seed=5)
-    start = env._state
+    start = env.core.state
+    steps = 0
     while env.agents:
-        obs, *_ = env.step({a: env._index(int(a[-1])) for a in env.agents})
+        obs, *_ = env.step({a: env.core.index(int(a[-1])) for a in env.agents})
+        steps += 1
     ref = mob.schedule_of(mob.run_citysplit(start, (), 3)).efficiency
-    assert env.final_efficiency() == ref
+    assert env.final_efficiency() == ref and steps == 1 + len(env.core.state.events)
+
+
+def test_start__every_rail_robot_chooses_and_the_leftover_stage_is_planned_there() -> None:
+    env = wm.parallel_env(**{**KW, "rails": "one"})
+    obs, _ = env.reset(seed=3)
+    assert all(obs[a]["observation"][:2].tolist() == [1.0, 1.0] for a in env.agents)
+    assert all(obs[a]["action_mask"].all() for a in env.agents)  # no rail limits
+    acts = {"irb120_1": 0, "irb120_3": 4}
+    _, rew, _, _, info = env.step(acts)
+    bases = mob.nominal_bases(env.core.state.plan)
+    bases[[1, 3], 0] += env.core.offsets()[[0, 4]]
+    ref = mob.leftover_state(env.core.state.plan, env.core.failures, bases)
+    assert np.array_equal(env.core.state.bases, bases) and env.core.state.seqs == ref.seqs
+    a = "irb120_1"
+    assert info[a]["phase"] == "start" and info[a]["moved"]
+    from assemblyzoo.envs.wing.cost_model import rail_cost_per_wing
+
+    assert info[a]["reward_mobility"] == -rail_cost_per_wing() * 1e-6 * 2  # two robots moved
+    assert rew[a] == info[a]["reward_efficiency"] + info[a]["reward_mobility"]
 
 
 def test_rail_limits__mask_candidates_beyond_the_rail() -> None:
-    env = wm.parallel_env(**{**KW, "increments": 5, "rail_limits": (6.0, 22.0)})
-    obs, _ = env.reset(seed=0)
-    k = env._event[0]
-    mask = obs[f"irb120_{k}"]["action_mask"]
-    xs = mob.nominal_bases(env._state.plan)[k, 0] + env._offsets()
-    assert mask.sum() < 11 and np.all((xs[mask == 1] >= 6.0) & (xs[mask == 1] <= 22.0))
-    for a in env.agents:
-        if a != f"irb120_{k}":
-            assert obs[a]["action_mask"].sum() == 1
+    for start in ("choose", "nominal"):
+        env = wm.parallel_env(**{**KW, "increments": 5, "rail_limits": (6.0, 22.0),
+                                 "start": start})
+        obs, _ = env.reset(seed=0)
+        actors = [env.possible_agents[j] for j in env.core.actors()]
+        assert len(actors) == (4 if start == "choose" else 1)
+        for a in env.agents:
+            k = int(a[-1])
+            mask = obs[a]["action_mask"]
+            xs = mob.nominal_bases(env.core.state.plan)[k, 0] + env.core.offsets()
+            if a in actors:
+                assert np.all((xs[mask == 1] >= 6.0) & (xs[mask == 1] <= 22.0))
+            else:
+                assert mask.sum() == 1
+        assert any(obs[a]["action_mask"].sum() < 11 for a in actors)

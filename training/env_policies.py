@@ -159,7 +159,14 @@ def _fixed(name: str, k: int) -> EnvPolicy:
         if not k < _action_count(unwrapped):
             raise _refuse(name, env, f"{k} is outside its {_action_count(unwrapped)} actions")
 
-    return EnvPolicy(name, lambda env, obs: k, (*HEURISTIC_ENVS, "chair_assembly_v0"),
+    def fixed(env: Any, obs: Any) -> int:
+        """k, or the pass of an agent that does not act now (its mask's only action)."""
+        mask = _mask(obs, env)
+        if mask is not None and not mask[k] and mask.sum() == 1:
+            return int(np.flatnonzero(mask)[0])
+        return k
+
+    return EnvPolicy(name, fixed, (*HEURISTIC_ENVS, "chair_assembly_v0"),
                      "its action is not a heuristic id or an alternative", check)
 
 
