@@ -1,11 +1,11 @@
 # make run  : create .venv if missing, install, run the main job on its embedded default
-# make test : create .venv if missing, install, run ruff and the whole test suite
+# make test : create .venv if missing, install, run mypy, ruff and the whole test suite
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint install clean sysdeps
+.PHONY: run test lint typecheck install clean sysdeps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,9 +30,17 @@ run: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-test: $(STAMP)
+# mypy sees the installed layout (DESIGN §1: envs/ is assemblyzoo.envs, ...) through a tree of
+# links under build/mypy, since it cannot follow the editable install's import hook.
+typecheck: $(STAMP)
+	@rm -rf build/mypy/assemblyzoo && mkdir -p build/mypy/assemblyzoo
+	@for f in assemblyzoo/*; do ln -s ../../../$$f build/mypy/assemblyzoo/; done
+	@for d in envs planners policies training assets; do ln -s ../../../$$d build/mypy/assemblyzoo/$$d; done
+	cd build/mypy && ../../$(BIN)/mypy --config-file ../../pyproject.toml -p assemblyzoo
+
+test: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs .pytest_cache build

@@ -15,7 +15,7 @@ from assemblyzoo.envs.chair.assembly_core import (
     cost_terms,
     load_problem,
 )
-from assemblyzoo.envs.turn_based import PZ_RENDER_MODES, TurnBasedEnv, pettingzoo_forms
+from assemblyzoo.envs.turn_based import TurnBasedEnv, pettingzoo_forms, pz_metadata
 from assemblyzoo.planners.csp.anytime import STEPS_PER_VARIABLE
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
@@ -47,12 +47,13 @@ DOC = """
     mask offers transfers; every other agent's mask is regrasp only.
 
     ## Rewards
-    Shared. ``reward_regrasp`` = -regrasp_cost x (change in the decided transfers that the plan
-    does not keep), ``reward_planning`` = -planning_cost x (work units of this step's search;
+    Shared. ``reward_regrasp`` = -regrasp_weight x (change in the decided transfers that the plan
+    does not keep), ``reward_planning`` = -planning_weight x (work units of this step's search;
     the first step also carries the all-regrasps plan's), ``reward_invalid`` =
-    -invalid_penalty per masked action of any agent ("penalty" mode). The return is
-    -(regrasp_cost x the final plan's regrasps + planning_cost x all work units). The terms are in
-    ``info[agent]``; they add up to the reward exactly; work units are counts, so rewards are
+    -invalid_weight per masked action of any agent ("penalty" mode). The return is
+    -(regrasp_weight x the final plan's regrasps + planning_weight x all work units). The
+    terms are in ``info[agent]``; they add up to the reward exactly; work units are counts, so
+    rewards are
     deterministic.
 
     ## Starting State
@@ -68,11 +69,11 @@ DOC = """
     ## Arguments
     ``problem`` ("chair" | "stairs-N" | "grid-N"; agents ``youbot_0..R-1`` with R = max(4,
     robots of the largest operation): 5 for Grid-N), ``step_budget`` (work units per search),
-    ``method`` ("min-conflicts" | "backtracking"), ``steps_per_variable``, ``regrasp_cost``,
-    ``planning_cost`` (per work unit), ``masked_action`` ("penalty", the default, because
+    ``method`` ("min-conflicts" | "backtracking"), ``steps_per_variable``, ``regrasp_weight``,
+    ``planning_weight`` (per work unit), ``masked_action`` ("penalty", the default, because
     PettingZoo's samplers (``parallel_seed_test``) and plain RL
-    algorithms ignore masks: costs ``invalid_penalty`` and the robot regrasps; or "raise":
-    ``InvalidActionError``), ``invalid_penalty``, ``max_cycles`` (int, default 10 000:
+    algorithms ignore masks: costs ``invalid_weight`` and the robot regrasps; or "raise":
+    ``InvalidActionError``), ``invalid_weight``, ``max_cycles`` (int, default 10 000:
     cycles, one decision each, in both forms; PettingZoo's utilities set it),
     ``render_mode`` (None | "human": prints the text view at every step, ``render()``
     returns None | "ansi" | "rgb_array"). An action outside the
@@ -84,10 +85,12 @@ DOC = """
       released): ``masked_action`` defaults to "penalty" (was "raise"), ``max_cycles``
       (truncation), the "human" render mode, and a step after the end raises
       ``EpisodeEndedError``.
-    * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's
-      conversion of the parallel form, so every agent steps once per cycle (it gave turns to
-      the holder only), rewards arrive at the end of each cycle, a masked action of a
-      non-holder also costs the penalty, and ``raw_env`` wraps ``raw_parallel_env``.
+    * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's conversion
+      of the parallel form, so every agent steps once per cycle (it gave turns to the holder only),
+      rewards arrive at the end of each cycle, a masked action of a non-holder also costs the
+      penalty, and ``raw_env`` wraps ``raw_parallel_env``; the weights are named ``<term>_weight``
+      (``regrasp_weight``, ``planning_weight``, ``invalid_weight``: were ``regrasp_cost``,
+      ``planning_cost``, ``invalid_penalty``).
 """
 
 
@@ -96,24 +99,23 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
                "    agent submits an action each step and the holder's is played (the others\n"
                "    pass: regrasp is their only unmasked action).\n" + DOC)
 
-    metadata = {"name": "chair_assembly_v0", "render_modes": PZ_RENDER_MODES,
-                "is_parallelizable": True, "render_fps": 2}
+    metadata = pz_metadata("chair_assembly_v0", render_fps=2)
 
     def __init__(self, problem: str = "chair", step_budget: int = 300,
                  method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
-                 regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
-                 masked_action: str = "penalty", invalid_penalty: float = 0.1,
+                 regrasp_weight: float = 1.0, planning_weight: float = 1e-3,
+                 masked_action: str = "penalty", invalid_weight: float = 0.1,
                  render_mode: str | None = None, max_cycles: int = 10_000) -> None:
-        check_options(method, masked_action, None, regrasp_cost, planning_cost,
-                      invalid_penalty)
+        check_options(method, masked_action, None, regrasp_weight, planning_weight,
+                      invalid_weight)
         if step_budget < 1 or steps_per_variable < 1:
             raise ValueError("step_budget and steps_per_variable must be >= 1")
         self._setup(masked_action=masked_action, render_mode=render_mode,
                     max_cycles=max_cycles)
         self.problem_name, self.step_budget, self.method = problem, int(step_budget), method
         self.steps_per_variable = int(steps_per_variable)
-        self.regrasp_cost, self.planning_cost = float(regrasp_cost), float(planning_cost)
-        self.invalid_penalty = float(invalid_penalty)
+        self.regrasp_weight, self.planning_weight = float(regrasp_weight), float(planning_weight)
+        self.invalid_weight = float(invalid_weight)
         self.problem = load_problem(problem)
         csp = self.problem.csp
         sizes = [len(csp.group_variables(g)) for g in sorted(set(csp.groups))]
@@ -172,7 +174,7 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
         result = self.core.step(action)
         regrasps, work = self.core.regrasps(), self.core.total.work
         terms = cost_terms(regrasps - self._charged[0], work - self._charged[1], len(masked),
-                           self.regrasp_cost, self.planning_cost, self.invalid_penalty)
+                           self.regrasp_weight, self.planning_weight, self.invalid_weight)
         self._charged = (regrasps, work)
         return {t: float(terms[t]) for t in TERMS}, self._info(result)
 

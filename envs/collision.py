@@ -35,6 +35,7 @@ against finger).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -157,13 +158,27 @@ class CollisionQuery:
     """Collision and distance queries on a compiled cell model, for given joint positions.
 
     ``robots`` are the name prefixes of the robots (``"r_b1/"``, ``"youbot_0/"``); the query
-    owns one scratch ``MjData`` and never aliases the caller's arrays.
+    owns one scratch ``MjData`` (:attr:`data`) and never aliases the caller's arrays.
+
+    :meth:`robot_robot_collision` (issue 17, the fast path) runs on a second, private
+    ``MjData`` with two private copies of the model: one for ``mj_kinematics`` with sleeping
+    enabled, which skips the static bodies (their geom and site poses, e.g. the wing cell's
+    2153 hole sites, are computed once, the robots' static mounts included), and one for
+    ``mj_collision`` in which only geoms of different robots can pair (scene and floor geoms
+    have zero bitmasks; same-robot pairs are masked out when that leaves every cross-robot
+    pair as it is). The robot geom poses, and hence the robot-robot contacts, are those of
+    the full model bit for bit (checked when they are built, on the first call; otherwise the
+    full model is used). They are copies: changes to ``model`` after that first call are not
+    seen by this method. :attr:`data` then gets the queried ``qpos``; its kinematics and
+    contacts are brought up to date the next time it is read, so it looks as if the full
+    model had been queried.
     """
 
     def __init__(self, model: mujoco.MjModel, robots: Sequence[str]) -> None:
         self.model = model
         self.robots = tuple(robots)
-        self.data = mujoco.MjData(model)
+        self._data = mujoco.MjData(model)
+        self._stale = False  # robot_robot_collision ran: _data is to be brought up to date
         names = [model.geom(g).name for g in range(model.ngeom)]
         self.geom_names = tuple(names)
         owner = np.full(model.ngeom, -1, dtype=np.int64)
@@ -176,6 +191,24 @@ class CollisionQuery:
         self.robot_geoms = tuple(np.flatnonzero(collidable & (owner == i))
                                  for i in range(len(self.robots)))
         self.self_pairs = tuple(self_collision_pairs(model, p) for p in self.robots)
+        # private models and data of robot_robot_collision, built on its first call
+        self._rr: tuple[mujoco.MjModel, mujoco.MjModel, mujoco.MjData, bool] | None = None
+        self._rr_built = False
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The scratch ``MjData`` (geom poses and contacts of the last query)."""
+        if self._stale:
+            self._refresh()
+        return self._data
+
+    def _refresh(self) -> None:
+        """What :meth:`robot_robot_collision` used to leave in ``data``: poses and contacts."""
+        self._stale = False
+        assert self._rr is not None
+        self._data.qpos[:] = self._rr[2].qpos
+        mujoco.mj_kinematics(self.model, self._data)
+        mujoco.mj_collision(self.model, self._data)
 
     def _owner_name(self, g: int) -> str:
         i = int(self.geom_owner[g])
@@ -183,16 +216,18 @@ class CollisionQuery:
 
     def set_qpos(self, qpos: NDArray[np.float64]) -> None:
         """Place the robots at ``qpos`` (full model qpos) and update geom poses."""
-        self.data.qpos[:] = qpos
-        mujoco.mj_kinematics(self.model, self.data)
+        data = self.data
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, data)
 
     def set_mocap(self, body: str, pos: NDArray[np.float64], quat: NDArray[np.float64]) -> None:
         """Move a mocap body (a chair part, a block) to ``pos`` (m), ``quat`` (w, x, y, z)."""
         mid = self.model.body(body).mocapid[0]
         if mid < 0:
             raise ValueError(f"body {body!r} is not a mocap body")
-        self.data.mocap_pos[mid] = pos
-        self.data.mocap_quat[mid] = quat
+        data = self.data
+        data.mocap_pos[mid] = pos
+        data.mocap_quat[mid] = quat
 
     def contacts(self, qpos: NDArray[np.float64] | None = None,
                  ignore: Iterable[tuple[str, str]] = ()) -> list[Contact]:
@@ -201,10 +236,11 @@ class CollisionQuery:
             self.set_qpos(qpos)
         else:
             mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_collision(self.model, self.data)
+        data = self._data
+        mujoco.mj_collision(self.model, data)
         skip = {frozenset(p) for p in ignore}
         out = []
-        for c in self.data.contact[: self.data.ncon]:
+        for c in data.contact[: data.ncon]:
             g1, g2 = int(c.geom1), int(c.geom2)
             if skip:
                 b1 = self.model.body(self.model.geom_bodyid[g1]).name
@@ -217,14 +253,30 @@ class CollisionQuery:
 
     def robot_robot_collision(self, qpos: NDArray[np.float64] | None = None) -> bool:
         """True when two robots touch at ``qpos`` (the fast path of :meth:`contacts`)."""
-        if qpos is not None:
-            self.set_qpos(qpos)
+        if not self._rr_built:
+            self._rr = _robot_robot_models(self.model, self.geom_owner)
+            self._rr_built = True
+        if self._rr is None:
+            data = self.data
+            if qpos is not None:
+                data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.model, data)
+            mujoco.mj_collision(self.model, data)
         else:
-            mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_collision(self.model, self.data)
-        if self.data.ncon == 0:
+            kin_model, coll_model, data, cross_only = self._rr
+            if qpos is not None:
+                data.qpos[:] = qpos
+            elif not self._stale:
+                data.qpos[:] = self._data.qpos
+            self._stale = True  # _data.qpos is copied from data.qpos when next read
+            mujoco.mj_kinematics(kin_model, data)
+            mujoco.mj_collision(coll_model, data)
+            if cross_only:  # only pairs of two robots pass coll_model's bitmasks
+                return data.ncon > 0
+        n = data.ncon
+        if n == 0:
             return False
-        owners = self.geom_owner[self.data.contact.geom[: self.data.ncon]]  # (ncon, 2)
+        owners = self.geom_owner[data.contact.geom[:n]]  # (ncon, 2)
         return bool(np.any((owners[:, 0] >= 0) & (owners[:, 1] >= 0)
                            & (owners[:, 0] != owners[:, 1])))
 
@@ -238,7 +290,7 @@ class CollisionQuery:
             mujoco.mj_kinematics(self.model, self.data)
         out = []
         for i in range(len(self.robots)) if robots is None else robots:
-            for g1, g2, d in penetrating_pairs(self.model, self.data, self.self_pairs[i]):
+            for g1, g2, d in penetrating_pairs(self.model, self._data, self.self_pairs[i]):
                 out.append(Contact(self.geom_names[g1], self.geom_names[g2],
                                    self._owner_name(g1), self._owner_name(g2), d))
         return out
@@ -256,10 +308,70 @@ class CollisionQuery:
         ``distmax`` means "at least distmax").
         """
         best, ga, gb = distmax, "", ""
+        data = self.data
         for g1 in self.robot_geoms[a]:
             for g2 in self.robot_geoms[b]:
-                d = mujoco.mj_geomDistance(self.model, self.data, int(g1), int(g2), distmax,
-                                           None)
+                d = mujoco.mj_geomDistance(self.model, data, int(g1), int(g2), distmax, None)
                 if d < best:
                     best, ga, gb = d, self.geom_names[g1], self.geom_names[g2]
         return float(best), ga, gb
+
+
+def _pair_filter(contype: NDArray[np.integer], conaffinity: NDArray[np.integer]
+                 ) -> NDArray[np.bool_]:
+    """(G, G) MuJoCo's bitmask test of every two geoms."""
+    ct, ca = contype.astype(np.int64), conaffinity.astype(np.int64)
+    return ((ct[:, None] & ca[None, :]) != 0) | ((ct[None, :] & ca[:, None]) != 0)
+
+
+def _robot_robot_models(model: mujoco.MjModel, owner: NDArray[np.int64]
+                        ) -> tuple[mujoco.MjModel, mujoco.MjModel, mujoco.MjData, bool] | None:
+    """The private models and data of :meth:`CollisionQuery.robot_robot_collision`, or None
+    where they would not reproduce the full model's robot-robot contacts (see the class)."""
+    robot = owner >= 0
+    if (not robot.any() or model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP
+            or np.any(model.body_mocapid[model.geom_bodyid[robot]] >= 0)):
+        return None
+    kin_model = copy.copy(model)
+    kin_model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
+    coll_model = copy.copy(model)
+    coll_model.geom_contype[~robot] = 0
+    coll_model.geom_conaffinity[~robot] = 0
+    # mask same-robot pairs out when no pair of two robots changes its bitmask test
+    rg = np.flatnonzero(robot)
+    ct, ca = model.geom_contype[rg], model.geom_conaffinity[rg]
+    cross = owner[rg][:, None] != owner[rg][None, :]
+    cross_only = False
+    if np.array_equal(_pair_filter(ct, ca & ~ct) & cross, _pair_filter(ct, ca) & cross):
+        coll_model.geom_conaffinity[rg] = ca & ~ct
+        # every contact is then one of two robots (no explicit <pair>, no flex)
+        cross_only = (model.npair == 0 and model.nflex == 0
+                      and not np.any(_pair_filter(ct, ca & ~ct) & ~cross))
+    # body masks are the union of their geoms' (the compiler's rule): broad phase pruning
+    body_ct = np.zeros(model.nbody, dtype=np.int64)
+    body_ca = np.zeros(model.nbody, dtype=np.int64)
+    np.bitwise_or.at(body_ct, model.geom_bodyid, model.geom_contype.astype(np.int64))
+    np.bitwise_or.at(body_ca, model.geom_bodyid, model.geom_conaffinity.astype(np.int64))
+    if (np.array_equal(body_ct, model.body_contype)
+            and np.array_equal(body_ca, model.body_conaffinity)):
+        body_ct[:] = 0
+        body_ca[:] = 0
+        np.bitwise_or.at(body_ct, coll_model.geom_bodyid,
+                         coll_model.geom_contype.astype(np.int64))
+        np.bitwise_or.at(body_ca, coll_model.geom_bodyid,
+                         coll_model.geom_conaffinity.astype(np.int64))
+        coll_model.body_contype[:] = body_ct
+        coll_model.body_conaffinity[:] = body_ca
+    # static bodies' poses once, by the full kinematics; then a check of the robot geoms
+    data = mujoco.MjData(model)
+    full = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        full.qpos[:] = data.qpos[:] = model.qpos0 + rng.uniform(-1.0, 1.0, model.nq)
+        mujoco.mj_kinematics(model, full)
+        mujoco.mj_kinematics(kin_model, data)
+        if not (np.array_equal(full.geom_xpos[rg], data.geom_xpos[rg])
+                and np.array_equal(full.geom_xmat[rg], data.geom_xmat[rg])):
+            return None
+    return kin_model, coll_model, data, cross_only

@@ -7,8 +7,11 @@ Every assemblyzoo module imports MuJoCo through this module so that the default 
 
 from __future__ import annotations
 
+import atexit
 import os
 import sys
+import threading
+from collections import OrderedDict
 
 #: The backend MuJoCo chose: set here unless mujoco was imported (or MUJOCO_GL set) before.
 _PREIMPORTED = "mujoco" in sys.modules
@@ -21,7 +24,13 @@ from numpy.typing import NDArray  # noqa: E402
 
 from assemblyzoo.errors import AssemblyZooError  # noqa: E402
 
-__all__ = ["RenderError", "make_renderer", "mujoco", "render_rgb", "write_png"]
+__all__ = ["RenderError", "cached_renderer", "close_cached_renderers", "make_renderer", "mujoco",
+           "render_rgb", "write_png"]
+
+#: How many models keep a cached renderer (per thread); the least recently used is closed.
+RENDERER_CACHE_SIZE = 4
+_CACHE: OrderedDict[tuple[int, int], tuple[mujoco.MjModel, mujoco.Renderer]] = OrderedDict()
+_CACHE_LOCK = threading.Lock()
 
 GL_FIX = (
     "set MUJOCO_GL=egl (or MUJOCO_GL=osmesa) before Python imports mujoco, and install the "
@@ -52,20 +61,59 @@ def make_renderer(model: mujoco.MjModel, width: int = 640, height: int = 480
                           f"{chosen}): {err}. Fix: {GL_FIX}") from err
 
 
+def cached_renderer(model: mujoco.MjModel, width: int = 640, height: int = 480
+                    ) -> mujoco.Renderer:
+    """The one ``mujoco.Renderer`` kept for ``model`` (in this thread) at ``width`` x ``height``.
+
+    Creating a renderer (a GL context, the model's meshes and textures uploaded) costs about as
+    much as several frames on a software renderer, so frames of one model share it. A renderer
+    of another size replaces the model's; the cache keeps the ``RENDERER_CACHE_SIZE`` models
+    used last (per thread: a GL context is current in one thread) and closes the others.
+    """
+    key = (id(model), threading.get_ident())
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None and hit[0] is model and (hit[1].width, hit[1].height) == (width,
+                                                                                    height):
+            _CACHE.move_to_end(key)
+            return hit[1]
+        stale = [_CACHE.pop(key)[1]] if hit is not None else []
+    renderer = make_renderer(model, width, height)
+    with _CACHE_LOCK:
+        _CACHE[key] = (model, renderer)
+        while len(_CACHE) > RENDERER_CACHE_SIZE:
+            stale.append(_CACHE.popitem(last=False)[1][1])
+    for r in stale:
+        r.close()
+    return renderer
+
+
+def close_cached_renderers() -> None:
+    """Close every renderer :func:`cached_renderer` keeps (all threads)."""
+    with _CACHE_LOCK:
+        stale = [r for _, r in _CACHE.values()]
+        _CACHE.clear()
+    for r in stale:
+        try:
+            r.close()
+        except Exception:  # noqa: BLE001 -- a context of a finished thread; the OS frees it
+            pass
+
+
+atexit.register(close_cached_renderers)  # free the GL contexts before EGL is torn down
+
+
 def render_rgb(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int = -1,
                width: int = 640, height: int = 480,
                renderer: mujoco.Renderer | None = None,
                option: mujoco.MjvOption | None = None) -> NDArray[np.uint8]:
-    """Render ``data`` from ``camera`` as a fresh uint8 (height, width, 3) RGB array."""
-    own = renderer is None
-    r = make_renderer(model, width, height) if renderer is None else renderer
-    try:
-        r.update_scene(data, camera=camera, scene_option=option)
-        img = np.array(r.render(), dtype=np.uint8, copy=True)
-    finally:
-        if own:
-            r.close()
-    return img
+    """Render ``data`` from ``camera`` as a fresh uint8 (height, width, 3) RGB array.
+
+    Without ``renderer`` the model's cached renderer (:func:`cached_renderer`) draws it.
+    """
+    r = cached_renderer(model, width, height) if renderer is None else renderer
+    r.update_scene(data, camera=camera, scene_option=option)
+    return np.array(r.render(), dtype=np.uint8, copy=True)
 
 
 def write_png(path: str, image: NDArray[np.uint8]) -> None:

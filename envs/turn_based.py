@@ -44,7 +44,13 @@ from assemblyzoo.envs.actions import (
 from assemblyzoo.errors import InvalidActionError
 
 __all__ = ["PZ_RENDER_MODES", "TurnBasedAEC", "TurnBasedEnv", "make_aec",
-           "pettingzoo_forms"]
+           "pettingzoo_forms", "pz_metadata"]
+
+
+def pz_metadata(name: str, render_fps: int) -> dict[str, Any]:
+    """The ``metadata`` of a PettingZoo env of the suite."""
+    return {"name": name, "render_modes": PZ_RENDER_MODES, "is_parallelizable": True,
+            "render_fps": render_fps}
 
 
 class TurnBasedEnv(ParallelEnv):

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from assemblyzoo.envs.turn_based import PZ_RENDER_MODES, TurnBasedEnv, pettingzoo_forms
+from assemblyzoo.envs.turn_based import TurnBasedEnv, pettingzoo_forms, pz_metadata
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 
@@ -49,7 +49,7 @@ DOC = """
 
     ## Rewards
     Shared: ``efficiency`` = eq. 5.3 efficiency of the finished schedule, on the last step;
-    with ``dense_weight`` > 0 also ``makespan`` = -dense_weight * (growth of the longest robot
+    with ``makespan_weight`` > 0 also ``makespan`` = -makespan_weight * (growth of the longest robot
     schedule in this step, h). ``info[agent]["reward_<term>"]`` holds the terms; they add up to
     the step's reward exactly. With ``shaping_weight`` > 0 also ``shaping`` = Ng et al.'s
     potential-based term, -shaping_weight * (change of the makespan, h, that heuristic
@@ -67,7 +67,7 @@ DOC = """
     is empty in the parallel form) raises ``EpisodeEndedError``.
 
     ## Arguments
-    ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``dense_weight`` (float >= 0),
+    ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``makespan_weight`` (float >= 0),
     ``max_rounds`` (int, bidding rounds: Alg. 2's count, initialisation steps excluded),
     ``max_cycles`` (int, default 10 000: cycles, one step of the auction each, in both forms;
     PettingZoo's utilities set it), ``shaping_weight`` (float >= 0),
@@ -92,10 +92,10 @@ DOC = """
       ``observe_outcomes``, ``case_seeds``, ``masked_action`` and the shaping term.
     * v0, revised with the PettingZoo conventions (issue 15): ``max_cycles`` (truncation), the
       "human" render mode, and a step after the end raises ``EpisodeEndedError``.
-    * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's
-      conversion of the parallel form, so every agent steps once per cycle (it gave turns to
-      the bidder only), rewards arrive at the end of each cycle, and ``raw_env`` wraps
-      ``raw_parallel_env``.
+    * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's conversion
+      of the parallel form, so every agent steps once per cycle (it gave turns to the bidder only),
+      rewards arrive at the end of each cycle, and ``raw_env`` wraps ``raw_parallel_env``;
+      ``dense_weight`` is named ``makespan_weight`` (``<term>_weight``).
 """
 
 
@@ -104,22 +104,21 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
                "    a heuristic each step and the round uses the next bidder's (the others are\n"
                "    validated and otherwise ignored; ``observation[0]`` says who bids).\n" + DOC)
 
-    metadata = {"name": "wing_auction_v0", "render_modes": PZ_RENDER_MODES,
-                "is_parallelizable": True, "render_fps": 2}
+    metadata = pz_metadata("wing_auction_v0", render_fps=2)
     masked_modes = ("equivalent", "raise")
 
-    def __init__(self, profile: str = "ch5-1", coa: int = 1, dense_weight: float = 0.0,
+    def __init__(self, profile: str = "ch5-1", coa: int = 1, makespan_weight: float = 0.0,
                  max_rounds: int = 2000, render_mode: str | None = None,
                  observe_outcomes: bool = True, case_seeds: Any = None,
                  masked_action: str = "equivalent", shaping_weight: float = 0.0,
                  shaping_base: int = 5, max_cycles: int = 10_000) -> None:
         if profile not in ("ch5-1", "ch5-2"):
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
-        if not dense_weight >= 0 or max_rounds < 1:
-            raise ValueError("dense_weight must be >= 0 and max_rounds >= 1")
+        if not makespan_weight >= 0 or max_rounds < 1:
+            raise ValueError("makespan_weight must be >= 0 and max_rounds >= 1")
         self._setup(masked_action=masked_action, render_mode=render_mode,
                     max_cycles=max_cycles)
-        self.profile, self.coa, self.dense_weight = profile, coa, float(dense_weight)
+        self.profile, self.coa, self.makespan_weight = profile, coa, float(makespan_weight)
         self.max_rounds = max_rounds
         self.observe_outcomes = bool(observe_outcomes)
         if not shaping_weight >= 0 or not 0 <= int(shaping_base) < N_HEURISTICS:
@@ -141,7 +140,7 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
     def _new_core(self, seed: int | None) -> AuctionCore:
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-        return AuctionCore.new(self.profile, self.coa, self._np_random, self.dense_weight,
+        return AuctionCore.new(self.profile, self.coa, self._np_random, self.makespan_weight,
                                self.case_seeds, self.observe_outcomes, self.shaping)
 
     def _reset_info(self) -> dict[str, float]:

@@ -4,24 +4,15 @@ envs/wing/mobility_core.py."""
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
 from gymnasium.utils import seeding
 
-from assemblyzoo.envs.turn_based import PZ_RENDER_MODES, TurnBasedEnv, pettingzoo_forms
+from assemblyzoo.envs.turn_based import TurnBasedEnv, pettingzoo_forms, pz_metadata
 from assemblyzoo.envs.wing.mobility_core import MobilityCore, MobilityParams, observation_size
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
-
-
-@functools.cache
-def _plan(coa: int) -> Any:
-    from assemblyzoo.envs.wing.geometry import wing_cell
-    from assemblyzoo.envs.wing.two_stage import nominal_plan
-
-    return nominal_plan(wing_cell(coa))
 
 
 DOC = """
@@ -50,9 +41,9 @@ DOC = """
 
     ## Rewards
     Shared by all agents at each event: ``efficiency`` = efficiency_weight * p_w * (eps after
-    - eps before) * reward_scale (eq. 4.3 for one wing) and ``mobility`` = -mobility_cost_weight
+    - eps before) * reward_scale (eq. 4.3 for one wing) and ``mobility`` = -mobility_weight
     * (rail cost per wing, eq. 4.4 spread over t_m) * reward_scale if a robot moved, and
-    ``invalid`` = -invalid_penalty per masked action in ``masked_action="penalty"`` mode (the
+    ``invalid`` = -invalid_weight per masked action in ``masked_action="penalty"`` mode (the
     robot then stays put). The terms are in ``info["reward_<term>"]`` and add up to the
     reward exactly.
 
@@ -69,11 +60,11 @@ DOC = """
     ``profile`` ("ch4-1".."ch4-5"), ``coa`` (1-5), ``rails`` ("all" or "one": robots 2 and 4
     only), ``start`` ("choose" | "nominal"), ``max_events``, ``increments``,
     ``rail_limits`` ((lo, hi) ft or None), ``rail_speed`` (ft/s), ``efficiency_weight``,
-    ``mobility_cost_weight``, ``reward_scale``,
+    ``mobility_weight``, ``reward_scale``,
     ``masked_action`` ("penalty", the default, because PettingZoo's samplers
     (``parallel_seed_test``) and plain RL algorithms ignore masks: a
-    masked action costs ``invalid_penalty`` and keeps the robot in place; or "raise":
-    ``InvalidActionError``), ``invalid_penalty``, ``max_cycles`` (int, default 10 000;
+    masked action costs ``invalid_weight`` and keeps the robot in place; or "raise":
+    ``InvalidActionError``), ``invalid_weight``, ``max_cycles`` (int, default 10 000;
     PettingZoo's utilities set it), ``render_mode`` (None | "human": prints the text view at
     every step, ``render()`` returns None | "ansi" | "rgb_array": the MuJoCo cell, robots
     on their current bases). An action outside the space (an integer of any size), of a
@@ -88,25 +79,25 @@ DOC = """
       (truncation), the "human" render mode, the AEC form checks each action at once, an
       integer beyond int64 is a ``ValueError`` (was ``OverflowError``), and a step after the
       end raises ``EpisodeEndedError``.
-    * v0, revised with the turn-based forms (issues 15-16): the start decision
-      (``start="choose"``, the default: episodes have at least four decisions, so PettingZoo's
-      ``max_cycles_test`` holds), a 13-entry observation (the start flag), the logic in
-      ``envs/wing/mobility_core.py``, ``raw_env`` is the AEC form of ``raw_parallel_env``.
+    * v0, revised with the turn-based forms (issues 15-16): the start decision (``start="choose"``,
+      the default: episodes have at least four decisions, so PettingZoo's ``max_cycles_test``
+      holds), a 13-entry observation (the start flag), the logic in ``envs/wing/mobility_core.py``,
+      ``raw_env`` is the AEC form of ``raw_parallel_env``; ``mobility_weight`` and
+      ``invalid_weight`` (were ``mobility_cost_weight``, ``invalid_penalty``: ``<term>_weight``).
 """
 
 
 class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
     __doc__ = "Rail mobility of the wing cell, as a parallel game.\n" + DOC
 
-    metadata = {"name": "wing_mobility_v0", "render_modes": PZ_RENDER_MODES,
-                "is_parallelizable": True, "render_fps": 1}
+    metadata = pz_metadata("wing_mobility_v0", render_fps=1)
 
     def __init__(self, profile: str = "ch4-5", coa: int = 1, rails: str = "all",
                  start: str = "choose", max_events: int = 3, increments: int = 5,
                  rail_limits: tuple[float, float] | None = None, rail_speed: float = 1.0,
-                 efficiency_weight: float = 1.0, mobility_cost_weight: float = 1.0,
+                 efficiency_weight: float = 1.0, mobility_weight: float = 1.0,
                  reward_scale: float = 1e-6, masked_action: str = "penalty",
-                 invalid_penalty: float = 0.1, render_mode: str | None = None,
+                 invalid_weight: float = 0.1, render_mode: str | None = None,
                  max_cycles: int = 10_000) -> None:
         if rails not in ("all", "one"):
             raise ValueError(f"rails must be 'all' or 'one', got {rails!r}")
@@ -121,8 +112,8 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
             robots=(1, 3) if rails == "one" else (0, 1, 2, 3), start=start,
             max_events=int(max_events), increments=int(increments), rail_limits=rail_limits,
             rail_speed=float(rail_speed), efficiency_weight=float(efficiency_weight),
-            mobility_cost_weight=float(mobility_cost_weight),
-            reward_scale=float(reward_scale), invalid_penalty=float(invalid_penalty))
+            mobility_weight=float(mobility_weight),
+            reward_scale=float(reward_scale), invalid_weight=float(invalid_weight))
         self.possible_agents = [f"irb120_{k}" for k in self.params.robots]
         self._spaces(observation_size(4), 2 * increments + 1, low=-1.0)
         self.np_random: Any = None
@@ -130,7 +121,9 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
     def _new_core(self, seed: int | None) -> MobilityCore:
         if seed is not None or self.np_random is None:
             self.np_random, _ = seeding.np_random(seed)
-        return MobilityCore.new(_plan(self.coa), self.profile, self.np_random, self.params)
+        from assemblyzoo.envs.wing.spia_case import plan_for
+
+        return MobilityCore.new(plan_for(self.coa), self.profile, self.np_random, self.params)
 
     def _actors(self) -> tuple[int, ...]:
         return self.core.actors()

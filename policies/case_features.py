@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.wing.metrics import ideal_tool_changes
+from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
 
 EXTENDED: tuple[str, ...] = (
     "n_tasks",
@@ -34,7 +34,7 @@ EXTENDED: tuple[str, ...] = (
     "task_y_spread",  # ft
     "mean_service_time",  # s
     "tools_on_no_robot",  # n*: of the cell's N_TOOLS tools, those installed on no robot
-    "ideal_tool_changes",  # eq. 5.2's n*_ts under the free-first-tool rule (metrics.py)
+    "ideal_tool_changes",  # eq. 5.2's n*_ts, free-first-tool rule (scheduling/metrics.py)
 )
 N_TOOLS = 4  # seed B §5.5.1: 7/16, 3/8, 5/16, 1/4 in
 
@@ -74,13 +74,3 @@ def extended_features(problem: Any) -> NDArray[np.float64]:
         float(N_TOOLS - np.unique(cur).size),
         float(ideal_tool_changes(tool, int(able.any(axis=1).sum()))),
     ])
-
-
-def extended_features_for_frame(frame: Any, coa: int = 1) -> NDArray[np.float64]:
-    """(n, len(EXTENDED)) for every row of a SPIA dataset, regenerating each case from its
-    ``profile`` and case ``seed`` columns (``envs.wing.spia_case.generate_case``)."""
-    from assemblyzoo.envs.wing.spia_case import generate_case
-
-    rows = [extended_features(generate_case(str(p), int(s), coa).problem)
-            for p, s in zip(frame["profile"], frame["seed"], strict=True)]
-    return np.vstack(rows) if rows else np.zeros((0, len(EXTENDED)))

@@ -92,7 +92,8 @@ def evaluate_split(factories: Mapping[str, SelectorFactory], features: NDArray[n
     assert y is not None
     fitted: dict[str, BaseSelector] = {"sbs": SingleBestSelector().fit(x[train], y[train])}
     sbs_id = fitted["sbs"].heuristic_  # type: ignore[attr-defined]
-    vbs = VirtualBestSelector().fit(x[train], y[train])
+    vbs = VirtualBestSelector()
+    vbs.fit(x[train], y[train])
     fitted["vbs"] = vbs
     choices = {"sbs": fitted["sbs"].select(x[test]), "vbs": vbs.select(x[test], y[test])}
     for name, make in factories.items():

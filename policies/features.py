@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.wing.features import FEATURES  # Table 5.3, c1..c7
+from assemblyzoo.columns import FEATURES  # Table 5.3, c1..c7
 from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS  # Table 5.2
 

@@ -97,15 +97,16 @@ class PerDecisionPolicy:
         forest.fit(x, np.asarray(y, dtype=np.float64))
         self.tree_arrays_ = export_trees(forest)
         self.n_rows_ = int(len(x))
-        self._flat = None
+        self._flat: Any = None
         return self
 
     def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Predicted regret (h) of each row: every tree walked at once over flat arrays
         (equal to ``learned.predict_trees``; tests compare them)."""
-        if getattr(self, "_flat", None) is None or self._flat[0] is not self.tree_arrays_:
-            self._flat = (self.tree_arrays_, _flatten(self.tree_arrays_))
-        left, right, feat, thr, value, roots = self._flat[1]
+        flat = getattr(self, "_flat", None)
+        if flat is None or flat[0] is not self.tree_arrays_:
+            flat = self._flat = (self.tree_arrays_, _flatten(self.tree_arrays_))
+        left, right, feat, thr, value, roots = flat[1]
         z = np.atleast_2d(np.asarray(x, dtype=np.float32))
         node = np.broadcast_to(roots, (z.shape[0], len(roots))).copy()
         rows = np.arange(z.shape[0])[:, None]
@@ -133,7 +134,7 @@ class PerDecisionPolicy:
 
     def play(self, problem: SpiaProblem) -> tuple[SpiaResult, list[int]]:
         """A whole auction under the policy: the schedule and the heuristic of each decision."""
-        auction, choices = SpiaAuction(problem), []
+        auction, choices = SpiaAuction(problem), list[int]()
         limit = 200 * (len(problem.service_time) + 1)
         while not auction.done and len(choices) < limit:
             auction, k = self.choose(auction)

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
 
 from assemblyzoo.policies.features import MinMaxScaling, check_xy
@@ -27,8 +28,11 @@ from assemblyzoo.policies.sparse_regression import (
 IntArray = NDArray[np.int64]
 
 
-class BaseSelector:
-    """Common validation; subclasses implement ``_fit`` and ``_select``."""
+class BaseSelector(BaseEstimator):
+    """Common validation; subclasses implement ``_fit`` and ``_select``. Parameters follow
+    scikit-learn's estimator contract (``BaseEstimator``: each ``__init__`` argument is stored
+    under its own name, so ``get_params`` / ``set_params`` / ``clone`` work and the JSON
+    policy files store ``get_params()``)."""
 
     def fit(self, features: NDArray[np.float64],
             efficiencies: NDArray[np.float64]) -> BaseSelector:
@@ -52,15 +56,6 @@ class BaseSelector:
 
     def _select(self, z: NDArray[np.float64]) -> IntArray:
         raise NotImplementedError
-
-    def get_params(self) -> dict[str, object]:
-        import inspect
-
-        init = type(self).__init__
-        if init is object.__init__:
-            return {}
-        names = [p for p in inspect.signature(init).parameters if p != "self"]
-        return {n: getattr(self, n) for n in names}
 
 
 class SingleBestSelector(BaseSelector):
@@ -102,7 +97,8 @@ class RandomSelector(BaseSelector):
 
     def _select(self, z: NDArray[np.float64]) -> IntArray:
         rng = np.random.default_rng(self.random_state)
-        return rng.integers(0, self.n_heuristics_, size=z.shape[0], dtype=np.int64)
+        return np.asarray(rng.integers(0, self.n_heuristics_, size=z.shape[0],
+                                       dtype=np.int64))
 
 
 def resolve_modes(z: NDArray[np.float64], y: NDArray[np.float64], modes: Sequence[int] | None,

@@ -16,6 +16,8 @@ from assemblyzoo.training.backends.ray_backend import RayBackend  # noqa: E402
 from assemblyzoo.training.experiments import spia_bench, two_stage_bench  # noqa: E402
 
 TIMING = ("ms_", "cpu_ms_", "plan_ms", "dataset_seconds")
+TWO_STAGE = two_stage_bench.TwoStageBenchArgs(cases=3, coas=(1, 2), profile="ch4-1", seed=7)
+SPIA = spia_bench.SpiaBenchArgs(profile="ch5-1", cases=4, seed=3, workers=1, timing_cases=2)
 
 
 def _without_timings(d):
@@ -47,17 +49,17 @@ def _timings(d, prefix=""):
 
 @pytest.fixture(scope="module")
 def two_stage_local():
-    return two_stage_bench.run_benchmark(3, [1, 2], "ch4-1", 7)
+    return two_stage_bench.run_benchmark(TWO_STAGE)
 
 
 @pytest.fixture(scope="module")
 def spia_local():
-    return spia_bench.run_benchmark("ch5-1", 4, 3, workers=1, timing_cases=2)
+    return spia_bench.run_benchmark(SPIA)
 
 
 def test_two_stage__local_process_pool_matches_this_process(two_stage_local) -> None:
     # runs before the cluster starts: one task per (COA, chunk) forked to two local processes
-    got = two_stage_bench.run_benchmark(3, [1, 2], "ch4-1", 7, backend=LocalBackend(2))
+    got = two_stage_bench.run_benchmark(TWO_STAGE, backend=LocalBackend(2))
     assert _without_timings(got) == _without_timings(two_stage_local)
 
 
@@ -71,7 +73,7 @@ def cluster():
 def test_two_stage__ray_matches_local(cluster, two_stage_local) -> None:
     backend = RayBackend(max_retries=2)
     assert backend.workers == 2  # 3 cases per COA -> chunks of 2 and 1: 4 tasks
-    got = two_stage_bench.run_benchmark(3, [1, 2], "ch4-1", 7, backend=backend)
+    got = two_stage_bench.run_benchmark(TWO_STAGE, backend=backend)
     backend.close()
     assert _keys(got) == _keys(two_stage_local)
     assert _without_timings(got) == _without_timings(two_stage_local)
@@ -106,7 +108,7 @@ def test_two_stage__table_is_unchanged_on_ray(cluster, capsys) -> None:
 
 def test_spia__ray_matches_local(cluster, spia_local) -> None:
     backend = RayBackend(max_retries=2)
-    got = spia_bench.run_benchmark("ch5-1", 4, 3, workers=1, timing_cases=2, backend=backend)
+    got = spia_bench.run_benchmark(SPIA, backend=backend)
     backend.close()
     assert _keys(got) == _keys(spia_local)
     assert got["ranking"] == spia_local["ranking"]

@@ -72,7 +72,7 @@ def test_chair_anytime__alg1_policy_reproduces_anytime_regrasp(seed, budget):
 
 
 def test_chair_anytime__reward_terms_add_up_and_plans_stay_feasible():
-    env = gymnasium.make(ANYTIME, regrasp_cost=2.0, planning_cost=0.01, invalid_penalty=0.5)
+    env = gymnasium.make(ANYTIME, regrasp_weight=2.0, planning_weight=0.01, invalid_weight=0.5)
     csp = load_problem("chair").csp
     policy = RandomPolicy(3)
     for seed in range(3):
@@ -176,7 +176,7 @@ def test_chair_assembly__always_regrasp_keeps_the_all_regrasps_plan():
 def test_chair_assembly__reward_terms_add_up_and_plans_satisfy_honoured_transfers():
     csp = load_problem("chair").csp
     for policy in (always_transfer_policy, RandomPolicy(1)):
-        e = chair_assembly_v0.raw_env(regrasp_cost=3.0, planning_cost=0.002)
+        e = chair_assembly_v0.raw_env(regrasp_weight=3.0, planning_weight=0.002)
         e.reset(seed=5)
         total = 0.0
         while not all(e.terminations.values()):
@@ -199,7 +199,7 @@ def test_chair_assembly__masked_actions_raise_or_cost_the_penalty():
     masked = int(np.flatnonzero(mask == 0)[0])  # the first transfer has one alternative
     with pytest.raises(InvalidActionError):
         e.step(masked)
-    p = chair_assembly_v0.raw_env(masked_action="penalty", invalid_penalty=0.25)
+    p = chair_assembly_v0.raw_env(masked_action="penalty", invalid_weight=0.25)
     p.reset(seed=0)
     agent = _cycle(p, masked)
     assert p.infos[agent]["reward_invalid"] == -0.25 and p.infos[agent]["choice"] == "regrasp"
@@ -221,7 +221,7 @@ def test_chair_assembly__a_non_holder_cannot_play_a_masked_action_in_raise_mode(
 
 def test_chair_assembly__default_masked_action_is_the_penalty():
     """Issue 15: PettingZoo's parallel_seed_test samples without masks; by default a masked
-    action costs invalid_penalty instead of raising."""
+    action costs invalid_weight instead of raising."""
     e = chair_assembly_v0.raw_env()
     e.reset(seed=0)
     holder = e.possible_agents[e.core.holder()]

@@ -6,7 +6,7 @@ import functools
 import numpy as np
 import pytest
 
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import SamplingParams
 from assemblyzoo.envs.chair.plan_export import export_plan, verify_operation
 from assemblyzoo.envs.chair.problem import (

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -375,6 +376,12 @@ def test_cli__bad_input_is_one_line_and_an_exit_code(bad: Bad, tmp_path: Path, c
         assert len(lines) == 1 or lines[1].startswith("hint: "), err
     for p, digest in before.items():
         assert _digest(tmp_path / p) == digest, f"{p} was created or changed"
+    log = os.environ.get("ASSEMBLYZOO_CONTRACT_LOG")  # the issue note's table of bad inputs
+    if log:
+        with open(log, "a") as f:
+            f.write(json.dumps({"argv": bad.argv, "code": code,
+                                "message": [ln.replace(str(tmp_path), "{tmp}")
+                                            for ln in lines]}) + "\n")
 
 
 def test_cli__at_least_forty_bad_inputs_over_every_command() -> None:

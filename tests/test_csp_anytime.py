@@ -1,13 +1,17 @@
 """Seed A Alg. 1, the public impose step, the naive CSP and the CP-SAT oracle."""
 
 import itertools
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from assemblyzoo.envs.chair.assembly_core import load_problem
 from assemblyzoo.planners.csp.anytime import (
+    AnytimeRegrasp,
     UnsatisfiableError,
     anytime_regrasp,
     fallback_combinations,
@@ -167,3 +171,92 @@ def test_alg1_fallback_phases__partition_every_combination_by_overlap(kept):
                                                  if c[0] not in {e for e, _ in kept}}
     for j, phase in enumerate(phases):  # phase j drops exactly j kept constraints
         assert all(len(set(kept) - set(c)) == j for c in phase)
+
+
+REFERENCE = Path(__file__).parent / "data" / "anytime_reference.json"
+
+
+def _key(r):
+    return (r.regrasps, r.n, r.h, r.imposed, r.kept, r.assignment.tolist(), r.stats.as_dict())
+
+
+def _drive_by_hand(csp, seed, budget):
+    """Seed A Alg. 1 stepped through AnytimeRegrasp: its own next_choice, then fallback."""
+    state = AnytimeRegrasp(csp, np.random.default_rng(seed), budget=budget)
+    reports = [state.report()]
+    while state.end in ("", "exhausted"):
+        if state.end == "exhausted":
+            res = state.fallback()
+            if res is None:
+                break
+        else:
+            choice = state.next_choice()
+            assert choice in state.available()
+            assert state.tries[choice] == min(state.tries[c] for c in state.available())
+            res = state.impose(choice)
+            if not res.solved:
+                continue
+        assert state.improvements == len(reports)
+        reports.append(state.report())
+    assert state.end in ("budget", "failed", "all kept")
+    return reports
+
+
+@pytest.mark.parametrize("problem, seed, budget", [("chair", 0, 20000), ("chair", 2, 20000),
+                                                   ("grid-2", 3, 200000),
+                                                   ("stairs-4", 1, 3000)])
+def test_alg1_state__driven_by_hand_yields_the_reports_of_anytime_regrasp(problem, seed,
+                                                                          budget):
+    csp = load_problem(problem).csp
+    by_hand = _drive_by_hand(csp, seed, budget)
+    reports = list(anytime_regrasp(csp, np.random.default_rng(seed), budget=budget))
+    assert [_key(r) for r in by_hand] == [_key(r) for r in reports]
+
+
+def test_alg1_state__epoch_and_budget_too_small():
+    csp = load_problem("chair").csp
+    state = AnytimeRegrasp(csp, np.random.default_rng(1), budget=20000)
+    assert state.kept == satisfied_transfers(csp, state.plan)
+    assert {c[0] for c in state.prioritised}.isdisjoint({e for e, _ in state.kept})
+    assert sorted(state.prioritised) == [c for c in csp.choices()
+                                         if c[0] not in {e for e, _ in state.kept}]
+    assert state.available() == list(state.prioritised)  # every h = 0 grows
+    assert state.next_choice() == state.prioritised[0]
+    with pytest.raises(RuntimeError):
+        state.fallback()  # only once the prioritised phase is exhausted
+    tiny = AnytimeRegrasp(csp, np.random.default_rng(1), budget=1)
+    assert tiny.plan is None and tiny.end == "no plan"
+    assert list(anytime_regrasp(csp, np.random.default_rng(1), budget=1)) == []
+
+
+def test_alg1__reports_match_the_recorded_reference():
+    """anytime_regrasp as recorded before Alg. 1 became a steppable state (same RNG stream)."""
+    doc = json.loads(REFERENCE.read_text())
+    assert len(doc["cases"]) == 6
+    for case in doc["cases"]:
+        csp = load_problem(case["problem"]).csp
+        got = [[r.regrasps, r.n, r.h, [list(c) for c in r.imposed], r.stats.work]
+               for r in anytime_regrasp(csp, np.random.default_rng(case["seed"]),
+                                        budget=case["budget"])]
+        assert got == case["reports"], (case["problem"], case["seed"])
+
+
+def test_anytime_backtracking__the_wall_clock_cap_reaches_inside_a_search():
+    """Issue 17: with ``--method backtracking`` the cap was only asked between local
+    searches, so one long search ran past it; ``stop()`` now reaches the search itself
+    (``impose_transfers`` reports "stopped"), and Alg. 1 ends within the cap."""
+    import time
+
+    from assemblyzoo.planners.csp.anytime import impose_transfers, local_sources
+
+    csp = load_problem("grid-2").csp
+    seed = solve_groups(csp, rng=np.random.default_rng(0)).assignment
+    choice = next(c for c in csp.choices() if local_sources(csp, seed, [c]))
+    res = impose_transfers(csp, seed, [choice], rng=np.random.default_rng(1), budget=10**9,
+                           method="backtracking", stop=lambda: True)
+    assert res.status == "stopped" and not res.solved
+    t0 = time.perf_counter()
+    reports = list(anytime_regrasp(csp, np.random.default_rng(0), budget=10**9,
+                                   method="backtracking",
+                                   stop=lambda: time.perf_counter() - t0 > 1.0))
+    assert reports and time.perf_counter() - t0 < 2.0

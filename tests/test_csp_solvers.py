@@ -203,3 +203,19 @@ def test_min_conflicts__arc_consistency_never_rejects_a_solvable_neighbourhood(s
     assert (kept is None) <= (not solutions)
     for s in solutions:  # AC-3 keeps every value that some solution uses
         assert all(kept[v][s[v]] for v in free)
+
+
+def test_backtracking__a_wall_clock_stop_ends_a_long_search_within_a_second():
+    """Issue 17: backtracking honours the cap inside one search (pigeonhole: 13 variables in
+    a clique with 12 colours, unsatisfiable, far beyond a second of search), and so does
+    Alg. 1 with ``--method backtracking`` through ``stop()``."""
+    import time
+
+    n = 13
+    pigeons = colouring(list(itertools.combinations(range(n), 2)), n, n - 1)
+    t0 = time.perf_counter()
+    res = backtracking_search(pigeons, mrv=False, forward_checking=False,
+                              stop=lambda: time.perf_counter() - t0 > 0.3)
+    assert res.status == "stopped" and time.perf_counter() - t0 < 1.3
+    # asked before the first assignment: a cap already spent stops even a trivial search
+    assert backtracking_search(colouring([(0, 1)], 2, 2), stop=lambda: True).status == "stopped"

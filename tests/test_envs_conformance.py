@@ -432,7 +432,7 @@ def test_wing_auction__constant_action_reproduces_spia(k):
 
 def test_reward_terms__add_up_to_the_reward():
     m = _pz("assemblyzoo.envs.wing_auction_v0")
-    e = m.raw_env(dense_weight=0.5)
+    e = m.raw_env(makespan_weight=0.5)
     e.reset(seed=2)
     steps = 0
     while not any(e.terminations.values()) and not any(e.truncations.values()):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair import kinematics as kin
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.rendering import mujoco
 from assemblyzoo.envs.scene_utils import asset_path
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from assemblyzoo.planners.scheduling.city_placement import best_placement, sequence_arrays
 from assemblyzoo.planners.scheduling.market import (
     Market,
     MarketStats,
@@ -11,7 +12,6 @@ from assemblyzoo.planners.scheduling.market import (
     sell_one,
     utilities,
 )
-from assemblyzoo.planners.scheduling.placement import best_placement, sequence_arrays
 from assemblyzoo.planners.scheduling.separation import min_separation
 from assemblyzoo.planners.scheduling.timeline import Timeline
 
@@ -54,7 +54,7 @@ def test_placement__max_minimum_separation_is_chosen():
     # [0, 10). Inserting city 2 (x = 0) first puts it beside robot 2 (w = 0); after city 0 it
     # runs [10, 20) when robot 2 is gone, and the closest coincidence is 50 ft.
     m = _market([10, 10, 10], [50, 0, 0], 3)
-    from assemblyzoo.planners.scheduling.placement import placement_profile
+    from assemblyzoo.planners.scheduling.city_placement import placement_profile
 
     w = placement_profile(m, [[], [0], [1]], 1, 2)
     assert w == pytest.approx([0.0, 50.0])

@@ -10,7 +10,8 @@ from assemblyzoo.training.experiments import mobility_bench as mb
 
 @pytest.fixture(scope="module")
 def small() -> dict:
-    return mb.run_benchmark(["ch4-5"], 14, 3, [1], bottom=0.15, increments=1, events=2)
+    return mb.run_benchmark(mb.MobilityBenchArgs(profiles=("ch4-5",), cases=14, seed=3,
+                                                 coas=(1,), increments=1, events=2))
 
 
 def test_mobility_bench__reports_the_preplaced_reading_next_to_the_nominal_one(small) -> None:
@@ -38,7 +39,8 @@ def test_mobility_bench__reports_the_preplaced_reading_next_to_the_nominal_one(s
 
 
 def test_mobility_bench__is_deterministic_for_a_seed(small) -> None:
-    again = mb.run_benchmark(["ch4-5"], 14, 3, [1], bottom=0.15, increments=1, events=2)
+    again = mb.run_benchmark(mb.MobilityBenchArgs(profiles=("ch4-5",), cases=14, seed=3,
+                                                  coas=(1,), increments=1, events=2))
     a, b = small["per_profile"]["ch4-5"], again["per_profile"]["ch4-5"]
     assert a["bottom_efficiencies"] == b["bottom_efficiencies"]
     assert a["first_event_decomposition"] == b["first_event_decomposition"]

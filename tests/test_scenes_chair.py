@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair import kinematics as kin
 from assemblyzoo.envs.chair import scene as cs
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.collision import CollisionQuery
 from assemblyzoo.envs.rendering import mujoco
 

@@ -17,7 +17,6 @@ from assemblyzoo.envs.wing.custom_cell import cell_from_dict, cell_to_dict
 from assemblyzoo.envs.wing.export import FORMAT, check_schedule_dict, schedule_to_dict
 from assemblyzoo.envs.wing.failures import sample_failures
 from assemblyzoo.envs.wing.geometry import wing_cell
-from assemblyzoo.envs.wing.metrics import tool_switch_efficiency, two_stage_efficiency
 from assemblyzoo.envs.wing.schedule import (
     IDLE,
     WingSchedule,
@@ -29,6 +28,7 @@ from assemblyzoo.envs.wing.schedule import (
 )
 from assemblyzoo.envs.wing.two_stage import nominal_plan
 from assemblyzoo.errors import CellSchemaError, ScenarioError
+from assemblyzoo.planners.scheduling.metrics import tool_switch_efficiency, two_stage_efficiency
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.timeline import TASK, Timeline
 from tests.conftest import exported_schedule, plan_for

@@ -5,9 +5,9 @@ from hypothesis import strategies as st
 
 from assemblyzoo.envs.wing.geometry import wing_cell
 from assemblyzoo.errors import ScenarioError
+from assemblyzoo.planners.scheduling.city_placement import placement_profile
 from assemblyzoo.planners.scheduling.offset import offset_constraint_violations
 from assemblyzoo.planners.scheduling.partition import fair_partition
-from assemblyzoo.planners.scheduling.placement import placement_profile
 from assemblyzoo.planners.scheduling.separation import (
     min_separation,
     min_separation_reference,

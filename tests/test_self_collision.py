@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair import scene as cs
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import SamplingParams, parked_qpos, sample_variable_values
 from assemblyzoo.envs.chair.plan_export import (
     ARM_JOINTS,

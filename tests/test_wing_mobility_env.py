@@ -99,7 +99,7 @@ def test_invalid_actions__documented_errors() -> None:
 
 def test_masked_action_penalty__stays_put_and_is_charged() -> None:
     assert wm.parallel_env().masked_action == "penalty"  # the default since issue 15
-    env = wm.parallel_env(**KW, invalid_penalty=0.5, start="nominal")
+    env = wm.parallel_env(**KW, invalid_weight=0.5, start="nominal")
     obs, _ = env.reset(seed=1)
     acts = {a: int(np.flatnonzero(obs[a]["action_mask"] == 0)[0])
             if (obs[a]["action_mask"] == 0).any() else env.core.index(int(a[-1]))

@@ -9,7 +9,7 @@ from assemblyzoo.envs.wing.failures import (
     sample_failures,
 )
 from assemblyzoo.envs.wing.geometry import COA_MISSING, RIB_HOLES, wing_cell
-from assemblyzoo.envs.wing.metrics import (
+from assemblyzoo.planners.scheduling.metrics import (
     ideal_tool_changes,
     tool_switch_efficiency,
     two_stage_efficiency,

@@ -228,12 +228,13 @@ def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
 def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> dict[str, Any]:
     """Stage 2: Tables 5.5-5.6 and the Fig. 5.6 maps (``selection_bench.run_benchmark``)."""
     from assemblyzoo.policies.features import validate_frame
-    from assemblyzoo.training.experiments.selection_bench import run_benchmark
+    from assemblyzoo.training.experiments import selection_bench as sb
 
     x, y = validate_frame(frame, f"main job dataset ({args.profile})")
-    result = run_benchmark(x, y, args.profile, args.seed, args.folds,
-                           str(figures / "selector_map.png"), MAIN_FOREST_GRID,
-                           extended=extended_features_of(frame, args.cell))
+    params = sb.SelectionBenchArgs(profile=args.profile, seed=args.seed, folds=args.folds,
+                                   plot=str(figures / "selector_map.png"),
+                                   forest_grid=MAIN_FOREST_GRID)
+    result = sb.run_benchmark(x, y, params, extended=extended_features_of(frame, args.cell))
     result["plots"] = {k: Path(v).name for k, v in result["plots"].items()}
     return result
 
@@ -241,7 +242,8 @@ def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> di
 def extended_features_of(frame: pd.DataFrame, cell: str) -> np.ndarray:
     """``policies.case_features``' variables beyond Table 5.3 for every row, each case
     regenerated from its seed on ``cell`` (the ``forest_extended`` selector's input)."""
-    from assemblyzoo.policies.case_features import extended_features, extended_features_for_frame
+    from assemblyzoo.policies.case_features import extended_features
+    from assemblyzoo.training.datasets.spia_dataset import extended_features_for_frame
 
     if cell == "mock":
         return extended_features_for_frame(frame)

@@ -83,7 +83,7 @@ class PettingZooVecEnv(VecEnv):
         return obs.copy(), mask
 
     def _gather(self, obs: dict[str, Any]) -> np.ndarray:
-        out = np.zeros((self.num_envs, *self.observation_space.shape),
+        out = np.zeros((self.num_envs, *(self.observation_space.shape or ())),
                        dtype=self.observation_space.dtype)
         for i, a in enumerate(self.agent_names):
             if a in obs:

@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from assemblyzoo.seeding import keyed_sequence
+
 #: (pairs, density): the holes sweep at 4 robots up to ~20 000 holes, the robots sweep at the
 #: mock wing's density up to 16 robots, and 16 robots on ~20 000 holes
 DEFAULT_SIZES: tuple[tuple[int, float], ...] = (
@@ -51,7 +53,7 @@ class SizeTask:
 
 def size_seed(seed: int, pairs: int, density: float) -> np.random.SeedSequence:
     """The failure stream of one size: independent of the other sizes and of their order."""
-    return np.random.SeedSequence([int(seed), int(pairs), int(round(density * 1000))])
+    return keyed_sequence(seed, pairs, int(round(density * 1000)))
 
 
 def time_size(task: SizeTask) -> dict[str, Any]:

@@ -184,6 +184,26 @@ def open_backend(args: argparse.Namespace, workers: int | None) -> Any:
                               "a local one") from exc
 
 
+def on_backend(args: argparse.Namespace, workers: int | None,
+               fn: Callable[[Any], dict[str, Any]]) -> dict[str, Any]:
+    """``fn(backend)`` on the backend of ``--backend``/``--address``, closed afterwards."""
+    backend = open_backend(args, workers)
+    try:
+        return fn(backend)
+    finally:
+        backend.close()
+
+
+def finish(args: argparse.Namespace, result: dict[str, Any],
+           table: Callable[[dict[str, Any]], str]) -> int:
+    """Write ``--json`` first (a printing problem never loses the result), then print
+    ``table(result)`` unless ``--quiet`` or the JSON goes to stdout; exit status 0."""
+    write_json(result, args.json)
+    if not args.quiet and args.json != "-":
+        print(table(result))
+    return 0
+
+
 def check_env_id(env_id: str) -> str:
     """A registered env: a Gymnasium id or an assemblyzoo PettingZoo module (with or without
     the ``assemblyzoo.envs.`` prefix)."""

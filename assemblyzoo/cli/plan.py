@@ -22,7 +22,7 @@ from assemblyzoo.errors import UsageError
 
 def task_name(text: str) -> str:
     """An argparse type: ``chair``, ``stairs-N`` or ``grid-N`` (``grid-NxN``)."""
-    from assemblyzoo.envs.chair.geometry import task_by_name
+    from assemblyzoo.envs.chair.tasks import task_by_name
 
     try:
         task_by_name(text)

@@ -22,7 +22,7 @@ from assemblyzoo.errors import ScenarioError, UsageError
 
 def cell_name(text: str) -> str:
     """An argparse type: ``wing``, ``chair``, ``stairs-N`` or ``grid-N`` (``grid-NxN``)."""
-    from assemblyzoo.envs.chair.geometry import task_by_name
+    from assemblyzoo.envs.chair.tasks import task_by_name
 
     if text == "wing":
         return text
@@ -97,7 +97,7 @@ def _check(args: argparse.Namespace) -> None:
         if given:
             raise UsageError(f"{option} is for the wing cell, not {args.cell}")
     if args.op is not None:
-        from assemblyzoo.envs.chair.geometry import task_by_name
+        from assemblyzoo.envs.chair.tasks import task_by_name
 
         n = len(task_by_name(args.cell).operations)
         if not -n <= args.op < n:
@@ -110,25 +110,27 @@ def run(args: argparse.Namespace) -> int:
     from assemblyzoo.envs.rendering import write_png
 
     if args.cell == "wing":
-        from assemblyzoo.envs.wing import viewer
+        from assemblyzoo.envs.wing import viewer as wing_viewer
         from assemblyzoo.envs.wing.scene import build_wing_scene
 
         schedule = load_schedule(args.schedule) if args.schedule else None
         if args.video is not None:
-            n = viewer.render_video(schedule, args.video, n_frames=args.frames,
+            assert schedule is not None  # checked above: --video needs --schedule
+            n = wing_viewer.render_video(schedule, args.video, n_frames=args.frames,
                                     camera=args.camera, width=args.width, height=args.height)
             print(f"wrote {args.video} ({n} frames)", file=sys.stderr)
         if args.out is None:
             return 0
-        scene = (viewer.scene_for_schedule(schedule, args.coa) if schedule is not None
+        scene = (wing_viewer.scene_for_schedule(schedule, args.coa) if schedule is not None
                  else build_wing_scene(args.coa, rails=args.rails))
-        img = viewer.render(scene, schedule, args.time, args.camera, args.width, args.height)
+        img = wing_viewer.render(scene, schedule, args.time, args.camera, args.width,
+                                 args.height)
     else:
         import numpy as np
 
-        from assemblyzoo.envs.chair import viewer
+        from assemblyzoo.envs.chair import viewer as chair_viewer
 
-        img = viewer.render(args.cell, args.op, args.camera, args.width, args.height,
+        img = chair_viewer.render(args.cell, args.op, args.camera, args.width, args.height,
                             np.random.default_rng(args.seed))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     write_png(args.out, img)

@@ -5,8 +5,14 @@
   <option timestep="0.002" integrator="implicitfast"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global offwidth="1280" offheight="960"/>
-    <quality shadowsize="2048"/>
+    <!-- Issue 17: tuned for software GL (Mesa llvmpipe). No multisampling (offsamples was 4)
+         and no floor reflection (the floor material's reflectance was 0.05, a second pass of
+         the whole cell) take a 640x480 frame from ~440 to ~110 ms; the key light keeps its
+         shadows (a 1024 px map, was 2048). Coarser round geoms (16 slices x 8 stacks, were
+         28 x 16: every pass draws them) save another ~20 %. The off-screen buffer is the
+         default 640x480 frame; make_renderer enlarges it for bigger pictures. -->
+    <global offwidth="640" offheight="480"/>
+    <quality shadowsize="1024" offsamples="0" numslices="16" numstacks="8"/>
   </visual>
   <asset>
     <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.35 0.45 0.6" rgb2="0 0 0"
@@ -14,7 +20,7 @@
     <texture name="floor_grid" type="2d" builtin="checker" rgb1="0.32 0.34 0.36"
       rgb2="0.26 0.28 0.30" width="300" height="300" mark="edge" markrgb="0.4 0.4 0.4"/>
     <material name="floor" texture="floor_grid" texrepeat="5 5" texuniform="true"
-      reflectance="0.05"/>
+      reflectance="0"/>
     <material name="fixture_aluminium" rgba="0.78 0.80 0.83 1"/>
     <material name="fixture_dark" rgba="0.35 0.37 0.40 1"/>
     <material name="shield" rgba="0.70 0.85 0.95 0.15"/>

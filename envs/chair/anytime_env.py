@@ -1,5 +1,8 @@
 """``assemblyzoo/ChairAnytime-v0``: seed A Alg. 1 with the choice of the next transfer
-constraint (or STOP) left to the agent."""
+constraint (or STOP) left to the agent.
+
+The env drives :class:`~assemblyzoo.envs.chair.anytime_core.AnytimeCore`, which steps the
+planner's own Alg. 1 state (:class:`~assemblyzoo.planners.csp.anytime.AnytimeRegrasp`)."""
 
 from __future__ import annotations
 
@@ -10,9 +13,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.actions import check_action, ended_error
+from assemblyzoo.envs.chair.anytime_core import AnytimeCore
 from assemblyzoo.envs.chair.assembly_core import (
     STOP,
-    AnytimeCore,
     check_options,
     cost_terms,
     holder_robots,
@@ -76,11 +79,11 @@ class ChairAnytimeEnv(gymnasium.Env):
     action_mask=Box(0, 1, (1 + choice_slots,), int8))`` instead.
 
     ## Rewards
-    ``reward_regrasp`` = -regrasp_cost x (change in the plan's regrasps),
-    ``reward_planning`` = -planning_cost x (work units of this step's search),
-    ``reward_invalid`` = -invalid_penalty per masked action ("penalty" mode). The first step
+    ``reward_regrasp`` = -regrasp_weight x (change in the plan's regrasps),
+    ``reward_planning`` = -planning_weight x (work units of this step's search),
+    ``reward_invalid`` = -invalid_weight per masked action ("penalty" mode). The first step
     also carries the all-regrasps plan's regrasps and work, so an episode's return is
-    -(regrasp_cost x final regrasps + planning_cost x all work units) (- penalties).
+    -(regrasp_weight x final regrasps + planning_weight x all work units) (- penalties).
     ``info`` holds the terms; they add up to the reward exactly. Work units are counts
     (assignments + min-conflicts steps), so rewards are deterministic.
 
@@ -97,11 +100,11 @@ class ChairAnytimeEnv(gymnasium.Env):
     ## Arguments
     ``problem`` ("chair" | "stairs-N" | "grid-N"), ``budget`` (work units for the episode,
     all-regrasps plan included), ``method`` ("min-conflicts" | "backtracking"),
-    ``steps_per_variable``, ``regrasp_cost``, ``planning_cost`` (per work unit),
+    ``steps_per_variable``, ``regrasp_weight``, ``planning_weight`` (per work unit),
     ``choice_slots`` (default 31), ``max_steps``, ``masked_action`` ("penalty", the default,
     because Gymnasium's and SB3's checkers and plain samplers ignore masks: the step costs
-    ``invalid_penalty`` and changes nothing; or "raise": ``InvalidActionError``),
-    ``invalid_penalty``, ``dict_observation`` (default False: a flat Box, which Gymnasium's
+    ``invalid_weight`` and changes nothing; or "raise": ``InvalidActionError``),
+    ``invalid_weight``, ``dict_observation`` (default False: a flat Box, which Gymnasium's
     vector envs, SB3's MlpPolicy and array-comparing tools take as is), ``render_mode``
     (None | "ansi" | "rgb_array"). An action outside the
     space, of a non-integer type, NaN or None raises ``ValueError``.
@@ -111,25 +114,29 @@ class ChairAnytimeEnv(gymnasium.Env):
     * v0, revised (issue 15; kept as v0 since nothing was released): a step after the
       truncation raises ``EpisodeEndedError`` as one after the termination did
       (``RuntimeError``, of which it is a subclass).
+    * v0, revised (issue 16): the core drives Alg. 1's own steppable state
+      (``planners/csp/anytime.AnytimeRegrasp``); the weights are named ``<term>_weight``
+      (``regrasp_weight``, ``planning_weight``, ``invalid_weight``: were ``regrasp_cost``,
+      ``planning_cost``, ``invalid_penalty``).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 2}
 
     def __init__(self, problem: str = "chair", budget: int = 2000,
                  method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
-                 regrasp_cost: float = 1.0, planning_cost: float = 1e-3,
+                 regrasp_weight: float = 1.0, planning_weight: float = 1e-3,
                  choice_slots: int = 31, max_steps: int = 128, masked_action: str = "penalty",
-                 invalid_penalty: float = 0.1, dict_observation: bool = False,
+                 invalid_weight: float = 0.1, dict_observation: bool = False,
                  render_mode: str | None = None) -> None:
-        check_options(method, masked_action, render_mode, regrasp_cost, planning_cost,
-                      invalid_penalty)
+        check_options(method, masked_action, render_mode, regrasp_weight, planning_weight,
+                      invalid_weight)
         if budget < 1 or max_steps < 1 or steps_per_variable < 1:
             raise ValueError("budget, max_steps and steps_per_variable must be >= 1")
         self.problem_name, self.budget, self.method = problem, int(budget), method
         self.steps_per_variable = int(steps_per_variable)
-        self.regrasp_cost, self.planning_cost = float(regrasp_cost), float(planning_cost)
+        self.regrasp_weight, self.planning_weight = float(regrasp_weight), float(planning_weight)
         self.max_steps, self.masked_action = int(max_steps), masked_action
-        self.invalid_penalty, self.render_mode = float(invalid_penalty), render_mode
+        self.invalid_weight, self.render_mode = float(invalid_weight), render_mode
         self.problem = load_problem(problem)
         n_choices = len(self.problem.csp.choices())
         if choice_slots < n_choices:
@@ -144,19 +151,25 @@ class ChairAnytimeEnv(gymnasium.Env):
         self.action_space = gymnasium.spaces.Discrete(1 + choice_slots)
         self.core: AnytimeCore | None = None
         self._ended = False
-        self._scene = None
+        self._scene: Any = None
+
+    @property
+    def _c(self) -> AnytimeCore:
+        if self.core is None:
+            raise RuntimeError("call reset() before using the env")
+        return self.core
 
     def _obs(self) -> np.ndarray | dict[str, np.ndarray]:
-        obs = self.core.observation(self.choice_slots, self._steps / self.max_steps)
+        obs = self._c.observation(self.choice_slots, self._steps / self.max_steps)
         if self.dict_observation:
-            return {"observation": obs, "action_mask": self.core.action_mask(self.choice_slots)}
+            return {"observation": obs, "action_mask": self._c.action_mask(self.choice_slots)}
         return obs
 
     def _info(self, terms: dict[str, float], result: dict[str, Any]) -> dict[str, Any]:
-        return {**terms, **result, "action_mask": self.core.action_mask(self.choice_slots),
-                "plan_seed": self._plan_seed,
-                "regrasps": self.core.regrasps(), "work": self.core.total.work,
-                "improvements": self.core.improvements, "end": self.core.end}
+        c = self._c
+        return {**terms, **result, "action_mask": c.action_mask(self.choice_slots),
+                "plan_seed": self._plan_seed, "regrasps": c.regrasps(), "work": c.total.work,
+                "improvements": c.improvements, "end": c.end}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None
               ) -> tuple[np.ndarray | dict[str, np.ndarray], dict[str, Any]]:
@@ -212,7 +225,7 @@ class ChairAnytimeEnv(gymnasium.Env):
         self._steps += 1
         regrasps, work = self.core.regrasps(), self.core.total.work
         terms = cost_terms(regrasps - self._charged[0], work - self._charged[1], invalid,
-                           self.regrasp_cost, self.planning_cost, self.invalid_penalty)
+                           self.regrasp_weight, self.planning_weight, self.invalid_weight)
         self._charged = (regrasps, work)
         reward = terms["reward_regrasp"] + terms["reward_planning"] + terms["reward_invalid"]
         terminated = self.core.done

@@ -1,12 +1,12 @@
-"""Pure cores of ``chair_assembly_v0`` and ``ChairAnytime-v0`` (seed A §III-IV); no gymnasium.
+"""Pure core of ``chair_assembly_v0`` and the helpers ``ChairAnytime-v0`` shares (seed A §III-IV);
+no gymnasium.
 
 :class:`AssemblyCore` walks the potential transfers of a task in execution order; at each one
 the robot holding the assembly regrasps, or transfers it through one alternative (seed A §III:
 "solving for any one of these transfer constraints is sufficient"), and the core runs
 :func:`~assemblyzoo.planners.csp.anytime.impose_transfers` to honour it.
-:class:`AnytimeCore` is seed A Alg. 1 with its choice of combination handed to a caller: each
-step imposes the kept transfers plus one chosen transfer constraint at the next neighbourhood
-size h of that constraint; Alg. 1's own prioritised order is published as ``priority``.
+``ChairAnytime-v0``'s core, seed A Alg. 1 with its choice of combination handed to a caller,
+is :class:`assemblyzoo.envs.chair.anytime_core.AnytimeCore`.
 
 Costs (both cores): ``regrasps`` and ``work`` (assignments + min-conflicts steps, DESIGN §5)
 only; the adapters turn them into rewards with :func:`cost_terms`.
@@ -27,18 +27,17 @@ from assemblyzoo.envs.chair.problem import (
     build_problem,
     execution_order,
 )
+from assemblyzoo.frozen import read_only
 from assemblyzoo.planners.csp.anytime import (
     LOCAL_METHODS,
     UnsatisfiableError,
     impose_transfers,
-    level_count,
 )
 from assemblyzoo.planners.csp.backtracking import solve_groups
 from assemblyzoo.planners.csp.model import (
     BitIndex,
     SearchStats,
     TransferChoice,
-    regrasp_count,
     satisfied_transfers,
 )
 
@@ -48,18 +47,19 @@ REGRASP = 0  # chair_assembly_v0: action 0 regrasps; action 1 + k transfers via 
 
 @functools.cache
 def load_problem(name: str) -> GraspProblem:
-    """The grasp-planning problem ``chair``, ``stairs-N`` or ``grid-N`` (cached per process)."""
+    """The grasp-planning problem ``chair``, ``stairs-N`` or ``grid-N``: cached per process and
+    shared by every env, so its arrays (the CSP's values, tables, labels) are read-only."""
     if name == "chair":
-        return build_problem("chair")
+        return read_only(build_problem("chair"))
     if name.startswith(("stairs-", "grid-")):
         from assemblyzoo.envs.chair.stairs_grid import scaling_problem
 
-        return scaling_problem(name)
+        return read_only(scaling_problem(name))
     raise ValueError(f"problem must be 'chair', 'stairs-N' or 'grid-N', got {name!r}")
 
 
 def check_options(method: str, masked_action: str, render_mode: str | None,
-                  regrasp_cost: float, planning_cost: float, invalid_penalty: float) -> None:
+                  regrasp_weight: float, planning_weight: float, invalid_weight: float) -> None:
     """The constructor checks both chair environments share (a ValueError naming the option)."""
     if method not in LOCAL_METHODS:
         raise ValueError(f"method must be one of {LOCAL_METHODS}, got {method!r}")
@@ -68,16 +68,16 @@ def check_options(method: str, masked_action: str, render_mode: str | None,
     if render_mode not in (None, "ansi", "rgb_array"):
         raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
                          f"got {render_mode!r}")
-    if not (regrasp_cost >= 0 and planning_cost >= 0 and invalid_penalty >= 0):
-        raise ValueError("regrasp_cost, planning_cost and invalid_penalty must be >= 0")
+    if not (regrasp_weight >= 0 and planning_weight >= 0 and invalid_weight >= 0):
+        raise ValueError("regrasp_weight, planning_weight and invalid_weight must be >= 0")
 
 
-def cost_terms(regrasps: int, work: int, invalid: int, regrasp_cost: float,
-               planning_cost: float, invalid_penalty: float) -> dict[str, float]:
+def cost_terms(regrasps: int, work: int, invalid: int, regrasp_weight: float,
+               planning_weight: float, invalid_weight: float) -> dict[str, float]:
     """Reward terms of a step from its increments of regrasps, work units and masked actions."""
-    return {"reward_regrasp": -regrasp_cost * regrasps,
-            "reward_planning": -planning_cost * work,
-            "reward_invalid": -invalid_penalty * invalid}
+    return {"reward_regrasp": -regrasp_weight * regrasps,
+            "reward_planning": -planning_weight * work,
+            "reward_invalid": -invalid_weight * invalid}
 
 
 def _bits(x: int, d: int) -> NDArray[np.bool_]:
@@ -117,6 +117,7 @@ def _initial_plan(problem: GraspProblem, rng: np.random.Generator, budget: int |
                                      "assignment at this sampling resolution")
         raise ValueError(f"budget {budget} is too small for the all-regrasps plan of "
                          f"{problem.task.name}; raise it")
+    assert first.assignment is not None
     return first.assignment, first.stats
 
 
@@ -209,6 +210,7 @@ class AssemblyCore:
             result |= {"choice": f"transfer via {csp.names[csp.transfers[e].alternatives[k][0]]}",
                        "status": res.status, "honoured": res.solved, "work": res.stats.work}
             if res.solved:
+                assert res.assignment is not None
                 self.plan = res.assignment
                 self.imposed.append((e, k))
         self.decided.append(e)
@@ -252,149 +254,4 @@ class AssemblyCore:
             mark = "kept" if e in kept else ("regrasp" if e in self.decided else "open")
             cur = " <" if not self.done and e == self.transfer else ""
             lines.append(f"  {csp.transfers[e].name:32s} {mark}{cur}")
-        return "\n".join(lines)
-
-
-@dataclass(slots=True)
-class AnytimeCore:
-    """One episode of ChairAnytime-v0: seed A Alg. 1 with its combination choice handed over.
-
-    Each plan (an "epoch") has ``kept`` (satisfied transfers) and ``priority``: the transfer
-    constraints on unsatisfied transfers in Alg. 1's prioritised order (§IV-B). Imposing
-    choice c runs ``impose_transfers(kept + c, h=tries[c])``; c is available while its
-    neighbourhood still grows at that h (``levels[c]`` sizes, the step-limit doublings past
-    the whole component included: ``level_count``). The RNG stream is Alg. 1's:
-    the same draws at the same points, so following ``priority`` level by level reproduces
-    :func:`~assemblyzoo.planners.csp.anytime.anytime_regrasp` until Alg. 1 would fall back
-    to the other n-combinations (its phases j >= 1, outside this action space).
-    """
-
-    problem: GraspProblem
-    rng: np.random.Generator
-    index: BitIndex
-    budget: int
-    method: str
-    steps_per_variable: int
-    plan: NDArray[np.int64]
-    total: SearchStats
-    kept: tuple[TransferChoice, ...] = ()
-    imposed: tuple[TransferChoice, ...] = ()
-    priority: tuple[TransferChoice, ...] = ()
-    tries: dict[TransferChoice, int] = field(default_factory=dict)
-    levels: dict[TransferChoice, int] = field(default_factory=dict)
-    conflicts: dict[TransferChoice, int] = field(default_factory=dict)
-    improvements: int = 0
-    end: str = ""  # "", "stop", "all kept", "exhausted", "budget"
-
-    @staticmethod
-    def new(problem: GraspProblem, plan_seed: int, *, budget: int, method: str,
-            steps_per_variable: int) -> AnytimeCore:
-        rng = np.random.default_rng(plan_seed)
-        index = BitIndex(problem.csp)
-        plan, stats = _initial_plan(problem, rng, budget, index)
-        core = AnytimeCore(problem, rng, index, budget, method, steps_per_variable, plan, stats)
-        core._new_epoch()
-        return core
-
-    @property
-    def done(self) -> bool:
-        return bool(self.end)
-
-    def regrasps(self) -> int:
-        return regrasp_count(self.problem.csp, self.plan)
-
-    def _levels(self, combo: tuple[TransferChoice, ...]) -> int:
-        """How many h = 0, 1, ... impose_transfers tries for ``combo`` (its ``grew``)."""
-        return level_count(self.problem.csp, self.plan, combo, method=self.method,
-                           index=self.index)
-
-    def _new_epoch(self) -> None:
-        """Alg. 1 lines 4-6 for the current plan: kept set, prioritised order (same draws)."""
-        csp = self.problem.csp
-        self.kept = satisfied_transfers(csp, self.plan)
-        if len(self.kept) + 1 > len(csp.transfers):
-            self.end = "all kept"
-            return
-        kept_transfers = {e for e, _ in self.kept}
-        extra = [c for c in csp.choices() if c[0] not in kept_transfers]
-        self.priority = tuple(extra[i] for i in self.rng.permutation(len(extra)))
-        self.rng.permutation(len(csp.transfers))  # Alg. 1's fallback order: keeps the stream
-        self.tries = dict.fromkeys(self.priority, 0)
-        self.levels = {c: self._levels(self.combo(c)) for c in self.priority}
-        self.conflicts = {c: choice_conflicts(self.index, self.plan,
-                                              *csp.transfers[c[0]].alternatives[c[1]])
-                          for c in self.priority}
-        self._check_end()
-
-    def _check_end(self) -> None:
-        if self.total.work >= self.budget:
-            self.end = "budget"
-        elif not self.available():
-            self.end = "exhausted"
-
-    def combo(self, choice: TransferChoice) -> tuple[TransferChoice, ...]:
-        return tuple(sorted((*self.kept, choice)))
-
-    def available(self) -> list[TransferChoice]:
-        """Choices that can be imposed now, in priority order."""
-        return [c for c in self.priority if self.tries[c] < self.levels[c]]
-
-    def impose(self, choice: TransferChoice) -> dict[str, Any]:
-        """Alg. 1 line 9 for kept + ``choice`` at h = tries[choice] (must be available)."""
-        h = self.tries[choice]
-        res = impose_transfers(self.problem.csp, self.plan, self.combo(choice), rng=self.rng,
-                               budget=self.budget - self.total.work, method=self.method,
-                               h_levels=(h,), steps_per_variable=self.steps_per_variable,
-                               index=self.index)
-        self.total.add(res.stats)
-        self.tries[choice] = h + 1
-        if res.solved:
-            self.plan = res.assignment
-            self.imposed = self.combo(choice)
-            self.improvements += 1
-            self._new_epoch()
-        else:
-            self._check_end()
-        return {"status": res.status, "h": h, "work": res.stats.work}
-
-    def action_mask(self, slots: int) -> NDArray[np.int8]:
-        """(1 + slots,) STOP, then one entry per transfer constraint (csp.choices() order)."""
-        mask = np.zeros(1 + slots, dtype=np.int8)
-        mask[STOP] = 1
-        if not self.done:
-            slot = {c: i for i, c in enumerate(self.problem.csp.choices())}
-            for c in self.available():
-                mask[1 + slot[c]] = 1
-        return mask
-
-    def observation(self, slots: int, step_fraction: float) -> NDArray[np.float32]:
-        """(5 slots + 4,) in [0, 1]: per slot satisfied, imposed, tries / (n_vars + 1),
-        conflicts / n_vars, priority (1 = Alg. 1's first); then regrasps / T, work / budget,
-        improvements / T, ``step_fraction``."""
-        csp = self.problem.csp
-        feats = np.zeros((5, slots))
-        rank = {c: r for r, c in enumerate(self.priority)}
-        n_p = max(1, len(self.priority))
-        for i, c in enumerate(csp.choices()):
-            x, y = csp.transfers[c[0]].alternatives[c[1]]
-            feats[0, i] = float(csp.labels[x][self.plan[x]] == csp.labels[y][self.plan[y]])
-            feats[1, i] = float(c in self.imposed)
-            if c in rank:
-                feats[2, i] = self.tries[c] / (csp.n_vars + 1)
-                feats[3, i] = self.conflicts[c] / csp.n_vars
-                feats[4, i] = (n_p - rank[c]) / n_p
-        n_t = len(csp.transfers)
-        obs = np.concatenate([feats.ravel(), [self.regrasps() / n_t,
-                                              self.total.work / self.budget,
-                                              self.improvements / n_t, step_fraction]])
-        return np.clip(obs, 0.0, 1.0).astype(np.float32)
-
-    def ansi(self) -> str:
-        csp = self.problem.csp
-        kept = dict(self.kept)
-        lines = [f"{self.problem.task.name} anytime regrasp: regrasps {self.regrasps()}, work "
-                 f"{self.total.work}/{self.budget}, improvements {self.improvements}"
-                 + (f", ended: {self.end}" if self.end else "")]
-        for e, t in enumerate(csp.transfers):
-            lines.append(f"  {t.name:32s} {'kept' if e in kept else 'regrasp'}")
         return "\n".join(lines)

@@ -2,7 +2,7 @@
 
 One variable per input assembly of each operation (``o x^a``). Its values are youBot
 configurations grasping the assembly during the operation: an edge grasp of one of the
-assembly's parts (seed A Fig. 3, :func:`~assemblyzoo.envs.chair.geometry.part_grasps`) reached
+assembly's parts (seed A Fig. 3, :func:`~assemblyzoo.envs.chair.tasks.part_grasps`) reached
 by whole-body IK from sampled base poses (:mod:`~assemblyzoo.envs.chair.kinematics`), kept
 when the robot alone touches nothing but its grasped part (static scene: floor, racks,
 obstacles, every part at its pose during the operation, the other robots parked away).
@@ -14,12 +14,13 @@ operation, so a transfer constraint t(x, x') is label equality (seed A §III).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair import kinematics as kin
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.scene import GRIPPER_BODIES, HOLD_OPENING, ChairScene, set_parts
 from assemblyzoo.envs.collision import CollisionQuery
 from assemblyzoo.envs.rendering import mujoco
@@ -112,7 +113,9 @@ def sample_variable_values(scene: ChairScene, op_index: int, assembly: str,
     qpos = parked_qpos(scene)
     idx = scene.robot_qpos_indices(0)
     names = [p.name for p in task.parts]
-    configs, parts, grasps = [], [], []
+    configs: list[Any] = []
+    parts: list[Any] = []
+    grasps: list[Any] = []
     candidates = [(part_name, g) for part_name in input_parts(task, assembly)
                   for g in range(4 * params.per_edge)]
     if params.max_values is not None:  # a random subset of grasps, until the cap is reached

@@ -23,6 +23,9 @@ J5_FROM_J4 = 0.06  # joint 5 along the last link (m)
 LOWER = np.array([-2.9496, -1.1345, -2.6354, -1.789, -2.9234])
 UPPER = np.array([2.9496, 1.5708, 2.5482, 1.789, 2.9234])
 STROKE = 0.023  # total finger stroke (m)
+# constants of fk / arm_ik (the same values the expressions they replace gave)
+_E_L2, _E_L3, _E_L4 = (np.array([0.0, 0.0, v]) for v in (L2, L3, L4))
+_LOWER_TOL, _UPPER_TOL = LOWER - 1e-9, UPPER + 1e-9
 
 
 def _rz(a: float) -> NDArray[np.float64]:
@@ -42,11 +45,14 @@ def fk(config: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.flo
     p = np.array([x, y, BASE_Z]) + rb @ J1
     r = rb @ _rz(q1)
     p = p + r @ J2_OFFSET
-    p = p + r @ _ry(q2) @ np.array([0.0, 0.0, L2])
-    p = p + r @ _ry(q2 + q3) @ np.array([0.0, 0.0, L3])
+    p = p + r @ _ry(q2) @ _E_L2
+    p = p + r @ _ry(q2 + q3) @ _E_L3
     r4 = r @ _ry(q2 + q3 + q4)
-    p = p + r4 @ np.array([0.0, 0.0, L4])
+    p = p + r4 @ _E_L4
     return p, r4 @ _rz(q5)
+
+
+_RZ_PI = _rz(np.pi)
 
 
 def _wrap(a: float) -> float:
@@ -88,11 +94,11 @@ def arm_ik(pos: NDArray[np.float64], rot: NDArray[np.float64], base: NDArray[np.
             q5 = np.arctan2(m[1, 0], m[0, 0])
             for roll in (q5, _wrap(q5 + np.pi)):
                 q = np.array([q1, _wrap(q2), _wrap(q3), q4, roll], dtype=np.float64)
-                if np.any(q < LOWER - 1e-9) or np.any(q > UPPER + 1e-9):
+                if (q < _LOWER_TOL).any() or (q > _UPPER_TOL).any():
                     continue
                 p_chk, r_chk = fk(np.concatenate([[bx, by, yaw], q]))
                 if roll != q5:  # the gripper is symmetric: a half turn gives the same grasp
-                    r_chk = r_chk @ _rz(np.pi)
+                    r_chk = r_chk @ _RZ_PI
                 if np.linalg.norm(p_chk - pos) > tol or np.linalg.norm(r_chk - rot) > tol:
                     continue
                 cost = float(np.sum(q**2))

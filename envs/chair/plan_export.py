@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs import scene_utils as su
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import PARK_RADIUS, grasp_frame
 from assemblyzoo.envs.chair.problem import GraspProblem, assign_robots
 from assemblyzoo.envs.chair.scene import GRIPPER_BODIES, HOLD_OPENING, chair_scene_spec
@@ -95,9 +95,9 @@ def export_plan(problem: GraspProblem, plan: NDArray[np.int64], n_robots: int,
                            "mjcf": operation_mjcf(task, o, n_robots, joints)})
     transfers = []
     for e, t in enumerate(csp.transfers):
-        k = kept.get(e)
-        transfers.append({"name": t.name, "kept": k is not None,
-                          "via": None if k is None else csp.names[t.alternatives[k][0]]})
+        alt = kept.get(e)
+        transfers.append({"name": t.name, "kept": alt is not None,
+                          "via": None if alt is None else csp.names[t.alternatives[alt][0]]})
     out = {"format": PLAN_FORMAT,
            "scene": {"task": task.name, "key": problem.key,
                      "sampling": problem.params.as_dict(), "n_robots": n_robots},

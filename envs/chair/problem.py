@@ -1,6 +1,6 @@
 """The chair cell's grasp-planning CSP (seed A §III, §V-A) and the block tasks (§V-B).
 
-:func:`build_problem` turns an :class:`~assemblyzoo.envs.chair.geometry.AssemblyTask` into a
+:func:`build_problem` turns an :class:`~assemblyzoo.envs.chair.types.AssemblyTask` into a
 :class:`~assemblyzoo.planners.csp.model.CSP`: one variable per input assembly per operation,
 values from :mod:`~assemblyzoo.envs.chair.grasps`, collision tables from
 :mod:`~assemblyzoo.envs.chair.tables`, one :class:`~assemblyzoo.planners.csp.model.Transfer`
@@ -8,7 +8,7 @@ per arrow of seed A Fig. 4a whose alternatives are the input assemblies of the e
 operation (seed A §II-A). :func:`assign_robots` gives a plan robot identities afterwards.
 
 The chair's geometry, racks and obstacles (which make one side-part regrasp necessary) are
-:func:`~assemblyzoo.envs.chair.geometry.chair_task`; the scene that is rendered is the one
+:func:`~assemblyzoo.envs.chair.tasks.chair_task`; the scene that is rendered is the one
 that is planned.
 """
 
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import SamplingParams, VariableValues
 from assemblyzoo.envs.chair.tables import Precompute, load_or_compute
 from assemblyzoo.planners.csp.model import CSP, Transfer, make_csp, satisfied_transfers
@@ -27,7 +27,7 @@ from assemblyzoo.planners.csp.model import CSP, Transfer, make_csp, satisfied_tr
 
 def task_for(name: str) -> cg.AssemblyTask:
     """``chair``, ``stairs-N`` or ``grid-N``: :func:`geometry.task_by_name
-    <assemblyzoo.envs.chair.geometry.task_by_name>`."""
+    <assemblyzoo.envs.chair.tasks.task_by_name>`."""
     return cg.task_by_name(name)
 
 

@@ -15,8 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs import scene_utils as su
-from assemblyzoo.envs.chair import geometry as cg
 from assemblyzoo.envs.chair import kinematics as kin
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.collision import CollisionQuery, Contact, assign_collision_bitmasks
 from assemblyzoo.envs.rendering import mujoco
 

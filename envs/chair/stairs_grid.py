@@ -1,7 +1,7 @@
 """Stairs-N and Grid-NxN scaling problems (seed A §V-B, Figs. 7-8, Table I).
 
-The block geometry is :func:`~assemblyzoo.envs.chair.geometry.stairs_task` /
-:func:`~assemblyzoo.envs.chair.geometry.grid_task`; this module gives their grasp-planning
+The block geometry is :func:`~assemblyzoo.envs.chair.tasks.stairs_task` /
+:func:`~assemblyzoo.envs.chair.tasks.grid_task`; this module gives their grasp-planning
 CSPs (same pipeline as the chair) with a capped sampling, and seed A's Table I.
 
 - Stairs-N: N operations of 3 robots; 3 potential transfers per step, 3N in all.
@@ -14,7 +14,7 @@ precompute stays linear in the number of operations.
 
 from __future__ import annotations
 
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import SamplingParams
 from assemblyzoo.envs.chair.problem import GraspProblem, build_problem
 

@@ -19,12 +19,13 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs import scene_utils as su
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.grasps import (
     SamplingParams,
     VariableValues,
@@ -34,6 +35,7 @@ from assemblyzoo.envs.chair.grasps import (
 from assemblyzoo.envs.chair.scene import ChairScene, build_chair_scene, set_parts
 from assemblyzoo.envs.collision import CollisionQuery
 from assemblyzoo.envs.rendering import mujoco
+from assemblyzoo.seeding import child_sequences
 
 CACHE_VERSION = "chair-tables-2"  # 2: values exclude self-collisions (issue 17)
 
@@ -58,7 +60,7 @@ def cache_key(task: cg.AssemblyTask, params: SamplingParams, n_robots: int) -> s
     from assemblyzoo.envs.chair import grasps, kinematics, scene
 
     for module in (kinematics, scene, collision, grasps):  # code that shapes the values
-        h.update(Path(module.__file__).read_bytes())
+        h.update(Path(str(module.__file__)).read_bytes())
     return h.hexdigest()[:24]
 
 
@@ -135,7 +137,7 @@ def compute_precompute(task: cg.AssemblyTask, params: SamplingParams,
     n_robots = max(2, max(o.n_robots for o in task.operations))
     scene = build_chair_scene(task, n_robots)
     query = CollisionQuery(scene.model, scene.prefixes)
-    seqs = np.random.SeedSequence(params.seed).spawn(len(task.operations))
+    seqs = child_sequences(params.seed, len(task.operations))
     values: list[VariableValues] = []
     var_op: list[int] = []
     for o, op in enumerate(task.operations):
@@ -172,7 +174,7 @@ def _save(path: Path, pre: Precompute) -> None:
         arrays[f"table_{k}"] = np.packbits(t, axis=1)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
+    np.savez_compressed(tmp, **dict[str, Any](arrays))  # Any: numpy's stub types **kw as bool
     os.replace(tmp, path)
 
 

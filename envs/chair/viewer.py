@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.envs.chair import geometry as cg
+from assemblyzoo.envs.chair import tasks as cg
 from assemblyzoo.envs.chair.scene import (
     ChairScene,
     build_chair_scene,

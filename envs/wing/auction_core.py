@@ -41,7 +41,7 @@ class AuctionCore:
     case: LeftoverCase
     auction: SpiaAuction
     features: NDArray[np.float64]
-    dense_weight: float = 0.0
+    makespan_weight: float = 0.0
     last_max_makespan: float = 0.0
     conflicts: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     observe_outcomes: bool = True
@@ -51,7 +51,7 @@ class AuctionCore:
     _view: tuple | None = None  # (decision it describes, situation, per-heuristic, mask)
 
     @staticmethod
-    def new(profile: str, coa: int, rng: np.random.Generator, dense_weight: float = 0.0,
+    def new(profile: str, coa: int, rng: np.random.Generator, makespan_weight: float = 0.0,
             case_seeds: tuple[int, ...] | None = None, observe_outcomes: bool = True,
             shaping: tuple[float, int] = (0.0, 5)) -> AuctionCore:
         """A case drawn with ``rng``: its failure-instance seed is one draw, or one draw of an
@@ -60,16 +60,16 @@ class AuctionCore:
             seed = int(case_seeds[int(rng.integers(0, len(case_seeds)))])
         else:
             seed = int(rng.integers(0, 2**31 - 1))
-        return AuctionCore.for_case(generate_case(profile, seed, coa), dense_weight,
+        return AuctionCore.for_case(generate_case(profile, seed, coa), makespan_weight,
                                     observe_outcomes, shaping)
 
     @staticmethod
-    def for_case(case: LeftoverCase, dense_weight: float = 0.0, observe_outcomes: bool = True,
+    def for_case(case: LeftoverCase, makespan_weight: float = 0.0, observe_outcomes: bool = True,
                  shaping: tuple[float, int] = (0.0, 5)) -> AuctionCore:
         """An episode on ``case``; ``shaping`` = (weight, base heuristic id) of the
         potential-based shaping term (weight 0: none)."""
         return AuctionCore(case, SpiaAuction(case.problem), characteristic_variables(case),
-                           dense_weight, 0.0, np.zeros(case.problem.n_robots),
+                           makespan_weight, 0.0, np.zeros(case.problem.n_robots),
                            observe_outcomes, float(shaping[0]), int(shaping[1]))
 
     @property
@@ -145,7 +145,7 @@ class AuctionCore:
         self._potential = None
         self.conflicts[j] = len(a.blocking_robots) if a.robots[j].waits_since_purchase else 0.0
         max_ms = max(r.makespan for r in a.robots)
-        terms = {"makespan": -self.dense_weight * (max_ms - self.last_max_makespan) / 3600.0,
+        terms = {"makespan": -self.makespan_weight * (max_ms - self.last_max_makespan) / 3600.0,
                  "efficiency": self.efficiency() if a.done else 0.0}
         if self.shaping_weight > 0:
             terms["shaping"] = -self.shaping_weight * (self.potential() - before)

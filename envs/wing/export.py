@@ -15,7 +15,7 @@ is undefined):
   tool changer, retracted).
 - ``metrics``: efficiency (eq. 3.4), makespan s, tool_changes, busy_time and repair_time per
   robot, and the method's own statistics (null where undefined, e.g. eq. 5.3 of an empty
-  leftover stage, ``metrics.py``).
+  leftover stage, ``planners/scheduling/metrics.py``).
 
 Where every robot is, at every instant (new in version 2): each robot's intervals cover
 [0, makespan] — the schedule's makespan, the same for every robot — back to back, without gaps.

@@ -20,17 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.columns import FEATURES  # the names, in the datasets' column order
 from assemblyzoo.envs.wing.spia_case import LeftoverCase
 
-FEATURES: tuple[str, ...] = (
-    "c1_total_failure_duration",
-    "c2_mean_failure_x",
-    "c3_tool_duration_spread",
-    "c4_tool_overlap_spread",
-    "c5_mean_failure_overlap",
-    "c6_mean_task_distance",
-    "c7_failure_density",
-)
+__all__ = ["FEATURES", "characteristic_variables"]
 
 
 def characteristic_variables(case: LeftoverCase) -> NDArray[np.float64]:

@@ -31,19 +31,30 @@ _FOREARM = np.hypot(A3, D3)
 _PHI = np.arctan2(A3, D3)
 # tcp site frame = link-6 frame rotated by +90 deg about y (site z = link-6 x).
 _RY90 = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+# link vectors of fk (constants)
+_V_A2, _V_D3 = np.array([0.0, 0.0, A2]), np.array([0.0, 0.0, D3])
+_V_A3, _V_TCP = np.array([A3, 0.0, 0.0]), np.array([D6 + TOOL_LENGTH, 0.0, 0.0])
 
 
 def _rot(axis: str, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(N, 3, 3) rotations about ``axis`` by angles ``q`` (N,)."""
+    """(N, 3, 3) rotations about ``axis`` by angles ``q`` (N,).
+
+    Filled into a (3, 3, N) buffer and returned as its (N, 3, 3) view: the memory layout the
+    matrix products below have always seen (``np.array`` of the nested entries, then
+    ``np.moveaxis``), so their results stay the same bit for bit.
+    """
     c, s = np.cos(q), np.sin(q)
-    o, z = np.ones_like(q), np.zeros_like(q)
+    m = np.zeros((3, 3, *c.shape), dtype=c.dtype)
     if axis == "x":
-        m = [[o, z, z], [z, c, -s], [z, s, c]]
+        m[0, 0] = 1.0
+        m[1, 1], m[1, 2], m[2, 1], m[2, 2] = c, -s, s, c
     elif axis == "y":
-        m = [[c, z, s], [z, o, z], [-s, z, c]]
+        m[1, 1] = 1.0
+        m[0, 0], m[0, 2], m[2, 0], m[2, 2] = c, s, -s, c
     else:
-        m = [[c, -s, z], [s, c, z], [z, z, o]]
-    return np.moveaxis(np.array(m), (0, 1), (-2, -1))
+        m[2, 2] = 1.0
+        m[0, 0], m[0, 1], m[1, 0], m[1, 1] = c, -s, s, c
+    return m.transpose(*range(2, m.ndim), 0, 1)  # np.moveaxis(m, (0, 1), (-2, -1))
 
 
 def fk(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -54,13 +65,13 @@ def fk(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]
     p = np.zeros((len(q), 3))
     p[:, 2] = D1
     r = r1 @ r2
-    p = p + r @ np.array([0.0, 0.0, A2])
+    p = p + r @ _V_A2
     r = r @ r3
-    p = p + r @ np.array([0.0, 0.0, D3])
+    p = p + r @ _V_D3
     r = r @ r4
-    p = p + r @ np.array([A3, 0.0, 0.0])
+    p = p + r @ _V_A3
     r = r @ r5
-    p = p + r @ np.array([D6 + TOOL_LENGTH, 0.0, 0.0])
+    p = p + r @ _V_TCP
     r = r @ r6
     return p, r @ _RY90
 
@@ -87,31 +98,49 @@ def ik_candidates(pos: NDArray[np.float64], rot: NDArray[np.float64]
     q = np.zeros((n, 8, 6))
     ok = np.zeros((n, 8), dtype=bool)
     k = 0
+    # Every value below is computed by the same numpy operations on the same operands as the
+    # plain per-candidate formulas (bit for bit); those shared by two candidates are computed
+    # once, and the wrist-singular branch only where a target is singular.
     for front in (True, False):
         q1 = az if front else _wrap(az + np.pi)
         r = rho if front else -rho
         c = (r**2 + h**2 - A2**2 - _FOREARM**2) / (2.0 * A2 * _FOREARM)
         tri = np.abs(c) <= 1.0 + 1e-12
         c = np.clip(c, -1.0, 1.0)
+        rz1 = _rot("z", q1)
+        t_hr = np.arctan2(h, r)
+        acos_c = np.arccos(c)
         for elbow in (1.0, -1.0):
-            q3 = _wrap(elbow * np.arccos(c) - _PHI)
-            ux = np.cos(q3) * A3 + np.sin(q3) * D3
-            uz = -np.sin(q3) * A3 + np.cos(q3) * D3
-            q2 = _wrap(np.arctan2(A2 + uz, ux) - np.arctan2(h, r))
-            r03 = _rot("z", q1) @ _rot("y", q2 + q3)
+            q3 = _wrap(elbow * acos_c - _PHI)
+            c3, s3 = np.cos(q3), np.sin(q3)
+            ux = c3 * A3 + s3 * D3
+            uz = -s3 * A3 + c3 * D3
+            q2 = _wrap(np.arctan2(A2 + uz, ux) - t_hr)
+            r03 = rz1 @ _rot("y", q2 + q3)
             m = np.swapaxes(r03, 1, 2) @ r6
             # X-Y-X Euler angles of m = Rx(q4) Ry(q5) Rx(q6); b from atan2 stays accurate
             # near the wrist singularity q5 = 0, where q4 = 0 is taken and Ry(q5) Rx(q6)
             # is read off exactly (the neglected entry m[1, 0] is below 1e-6).
-            b = np.arctan2(np.hypot(m[:, 1, 0], m[:, 2, 0]), m[:, 0, 0])
+            m00, m01, m02 = m[:, 0, 0], m[:, 0, 1], m[:, 0, 2]
+            m10, m11, m12, m20 = m[:, 1, 0], m[:, 1, 1], m[:, 1, 2], m[:, 2, 0]
+            b = np.arctan2(np.hypot(m10, m20), m00)
             sing = b < 1e-6
+            any_sing = bool(sing.any())
+            if any_sing:
+                q5_sing = np.arctan2(-m20, m00)
+                q6_sing = np.arctan2(-m12, m11)
             for flip in (1.0, -1.0):
-                q5 = np.where(sing, np.arctan2(-m[:, 2, 0], m[:, 0, 0]), flip * b)
                 s = flip  # sign of sin(q5): atan2 of the entries divided by it
-                q4 = np.where(sing, 0.0, np.arctan2(s * m[:, 1, 0], -s * m[:, 2, 0]))
-                q6 = np.where(sing, np.arctan2(-m[:, 1, 2], m[:, 1, 1]),
-                              np.arctan2(s * m[:, 0, 1], s * m[:, 0, 2]))
-                q[:, k] = np.stack([q1, q2, q3, q4, q5, q6], axis=1)
+                q5 = flip * b
+                q4 = np.arctan2(s * m10, -s * m20)
+                q6 = np.arctan2(s * m01, s * m02)
+                if any_sing:
+                    q5 = np.where(sing, q5_sing, q5)
+                    q4 = np.where(sing, 0.0, q4)
+                    q6 = np.where(sing, q6_sing, q6)
+                qk = q[:, k]
+                qk[:, 0], qk[:, 1], qk[:, 2] = q1, q2, q3
+                qk[:, 3], qk[:, 4], qk[:, 5] = q4, q5, q6
                 ok[:, k] = tri
                 k += 1
     within = np.all((q >= LOWER - 1e-9) & (q <= UPPER + 1e-9), axis=2)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -99,9 +100,13 @@ def large_wing_cell(pairs: int, density: float = 1.0) -> WingCell:
 
     names = [f"rib{k:02d}" for k in range(1, n_ribs + 1)]
     names += [f"{s}_b{k:02d}" for s in SPARS for k in range(1, n_ribs)]
-    xs, ys, ts, tools, elems = [], [], [], [], []
+    xs: list[Any] = []
+    ys: list[Any] = []
+    ts: list[Any] = []
+    tools: list[Any] = []
+    elems: list[Any] = []
     for k in range(1, n_ribs + 1):
-        x = RIB_SPACING * (k - 1)
+        x: Any = RIB_SPACING * (k - 1)
         n = max(1, int(round(spec.density * MEAN_RIB_HOLES)))
         j = np.arange(n)
         xs.append(np.full(n, x))

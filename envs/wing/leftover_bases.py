@@ -27,7 +27,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.cities import Cities
-from assemblyzoo.envs.wing.metrics import two_stage_efficiency
 from assemblyzoo.envs.wing.schedule import CITY_ID_BASE, WingSchedule
 from assemblyzoo.envs.wing.two_stage import (
     NominalExecution,
@@ -49,6 +48,7 @@ from assemblyzoo.planners.scheduling.base_placement import (
 from assemblyzoo.planners.scheduling.deconflict import deconflict_with_fixed
 from assemblyzoo.planners.scheduling.leftover import initial_leftover_schedule
 from assemblyzoo.planners.scheduling.market import Market, market_optimise
+from assemblyzoo.planners.scheduling.metrics import two_stage_efficiency
 from assemblyzoo.planners.scheduling.timeline import TASK, WAIT, Timeline
 
 
@@ -221,7 +221,8 @@ def placement_case(plan: NominalPlan, failures: FailureInstance,
 
     nominal_finish = np.array([t.finish for t in nominal.timelines])
     # the initial schedule reads few ability entries: memoised by its reads (exact)
-    init_memo = AbilityMemo(lambda a: _initial(plan, nominal, cities, a))
+    # an AbilityReader reads like the ability array (entry by entry): hence the ignore
+    init_memo = AbilityMemo(lambda a: _initial(plan, nominal, cities, a))  # type: ignore[arg-type]
 
     def evaluate(ability: NDArray[np.bool_]) -> float:
         seqs, starts, _ = _leftover_from_ability(plan, nominal, cities, ability,

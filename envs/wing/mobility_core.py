@@ -35,6 +35,7 @@ from assemblyzoo.envs.wing.mobility import (
     schedule_of,
 )
 from assemblyzoo.envs.wing.two_stage import NominalPlan
+from assemblyzoo.envs.wing.types import FailureInstance
 from assemblyzoo.planners.scheduling.base_placement import candidate_offsets
 
 __all__ = ["MobilityCore", "MobilityParams", "observation_size"]
@@ -56,9 +57,9 @@ class MobilityParams:
     rail_limits: tuple[float, float] | None = None
     rail_speed: float = 1.0
     efficiency_weight: float = 1.0
-    mobility_cost_weight: float = 1.0
+    mobility_weight: float = 1.0
     reward_scale: float = 1e-6
-    invalid_penalty: float = 0.1
+    invalid_weight: float = 0.1
     costs: CostParams = CostParams()
 
 
@@ -68,7 +69,7 @@ class MobilityCore:
 
     params: MobilityParams
     state: LeftoverState
-    failures: object
+    failures: FailureInstance
     starting: bool  # the start decision is pending
     event: tuple[int, float] | None  # (r_i', t_c) of the pending event
 
@@ -163,9 +164,9 @@ class MobilityCore:
         terms = {
             "reward_efficiency": p.efficiency_weight * p.costs.p_w * (after - before)
             * p.reward_scale,
-            "reward_mobility": -p.mobility_cost_weight * rail_cost_per_wing(p.costs)
+            "reward_mobility": -p.mobility_weight * rail_cost_per_wing(p.costs)
             * p.reward_scale * moved,
-            "reward_invalid": -p.invalid_penalty * n_masked}
+            "reward_invalid": -p.invalid_weight * n_masked}
         return terms, {**info, "efficiency": after, "moved": bool(moved)}
 
     def efficiency(self) -> float:

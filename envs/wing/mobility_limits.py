@@ -29,8 +29,8 @@ from assemblyzoo.envs.wing.mobility import (
     rail_candidates,
 )
 from assemblyzoo.planners.scheduling.base_placement import candidate_offsets
+from assemblyzoo.planners.scheduling.city_placement import placement_profile
 from assemblyzoo.planners.scheduling.market import max_margin, utilities
-from assemblyzoo.planners.scheduling.placement import placement_profile
 
 CLASSES = ("unreachable", "no_margin_drop", "separation", "saleable")  # worst to best
 RELATIONS = ("same_pair", "same_side", "diagonal")  # r_i' to L (index order r_b1, r_t1, ...)

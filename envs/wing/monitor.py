@@ -13,6 +13,11 @@ safety envelopes for intersection. Here a schedule is checked twice:
   standoff) or parks when out, and the monitor records every contact and the minimum 3D
   distance between arms (m).
 
+The minimum distance (issue 17) is :class:`ArmDistance`: one compiled bounding-sphere bound
+over every pair of arm geoms skips the pairs that cannot beat the smallest distance found so far,
+and MuJoCo's ``mj_geomDistance`` measures the rest, so the result is that of the geom-by-geom
+loop it replaces (:func:`_min_distance_reference`), which the tests keep as the reference.
+
 The ``assemblyzoo verify wing`` command reads such a file and reports this result.
 """
 
@@ -23,7 +28,16 @@ from collections.abc import Mapping
 from itertools import combinations
 from typing import Any
 
+import numba
 import numpy as np
+from numpy.typing import NDArray
+
+#: (distance m, "robot-robot", time s): the running minimum of the monitor; inf before any.
+Best = tuple[float, str, float]
+
+#: A pair is skipped only when its bound clears the running minimum (and 0) by this much (m),
+#: far above mj_geomDistance's convex-solver tolerance.
+BOUND_SLACK = 1e-3
 
 
 def check_times(schedule: Mapping[str, Any], max_frames: int) -> np.ndarray:
@@ -52,6 +66,108 @@ def explicit_schedule(schedule: Mapping[str, Any]) -> tuple[dict[str, Any], dict
     return doc, report
 
 
+@numba.njit(cache=True, nogil=True)
+def _close_pairs(xpos: NDArray[np.float64], g1: NDArray[np.int64], g2: NDArray[np.int64],
+                 rsum: NDArray[np.float64], cut: float, out: NDArray[np.int64]) -> int:
+    """Write into ``out`` the indices k of the geom pairs (g1[k], g2[k]) whose bounding spheres
+    (radii summing to rsum[k], centres in ``xpos``) come closer than ``cut``; their count."""
+    n = 0
+    for k in range(g1.shape[0]):
+        a, b = g1[k], g2[k]
+        dx = xpos[a, 0] - xpos[b, 0]
+        dy = xpos[a, 1] - xpos[b, 1]
+        dz = xpos[a, 2] - xpos[b, 2]
+        if math.sqrt(dx * dx + dy * dy + dz * dz) - rsum[k] < cut:
+            out[n] = k
+            n += 1
+    return n
+
+
+def _min_distance_reference(query: Any, robots: tuple[str, ...], t: float, best: Best,
+                            distmax: float = 1.0) -> Best:
+    """The running minimum ``best`` updated with this frame's arm-arm distances, pair by pair
+    and geom by geom (``CollisionQuery.min_distance``): the reference of :class:`ArmDistance`.
+    """
+    for a, b in combinations(range(len(robots)), 2):
+        d, _, _ = query.min_distance(a, b, distmax=distmax)
+        if d < best[0]:
+            best = (d, f"{robots[a]}-{robots[b]}", float(t))
+    return best
+
+
+class ArmDistance:
+    """The running minimum distance between arms of :func:`_min_distance_reference`, fast.
+
+    For a frame it bounds every arm-geom pair from below by the distance of the geoms'
+    bounding spheres (MuJoCo's ``geom_rbound`` about ``geom_xpos``: the shapes lie inside, so
+    their signed distance is at least the spheres'), in one compiled (numba) pass, and calls
+    ``mj_geomDistance`` only on the pairs whose bound does not clear ``min(distmax, best)``
+    (and zero) by :data:`BOUND_SLACK`. A skipped pair's distance is at least that minimum, so
+    the reference's strict ``<`` updates give the same distance, pair and time.
+    """
+
+    def __init__(self, query: Any, robots: tuple[str, ...], distmax: float = 1.0) -> None:
+        from assemblyzoo.envs.rendering import mujoco
+
+        self._geom_distance = mujoco.mj_geomDistance
+        self.query = query
+        self.robots = tuple(robots)
+        self.distmax = float(distmax)
+        n = len(self.robots)
+        geoms = [np.asarray(query.robot_geoms[i], dtype=np.int64) for i in range(n)]
+        self.geoms = np.concatenate(geoms) if geoms else np.zeros(0, dtype=np.int64)
+        self.rbound = query.model.geom_rbound[self.geoms].astype(np.float64)
+        owner = np.repeat(np.arange(n), [len(g) for g in geoms])
+        pair_index = np.full((n, n), -1, dtype=np.int64)
+        self.pair_names: list[str] = []
+        for p, (a, b) in enumerate(combinations(range(n), 2)):
+            pair_index[a, b] = p
+            self.pair_names.append(f"{self.robots[a]}-{self.robots[b]}")
+        #: (G, G) the robot pair (index into ``pair_names``) of two arm geoms, -1 unless the
+        #: first geom's robot comes before the second's (each pair once, as the reference).
+        self.pair_of = pair_index[owner[:, None], owner[None, :]]
+        ii, jj = np.nonzero(self.pair_of >= 0)
+        # the same pairs flat, for the compiled bound: geom ids, radius sums, robot pair
+        self._g1, self._g2 = self.geoms[ii], self.geoms[jj]
+        self._rsum = self.rbound[ii] + self.rbound[jj]
+        self._pair = self.pair_of[ii, jj].tolist()
+        self._g1_list, self._g2_list = self._g1.tolist(), self._g2.tolist()
+        self._out = np.zeros(len(ii), dtype=np.int64)
+
+    def bounds(self, geom_xpos: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(G, G) lower bounds (m) of the signed distance of every two arm geoms, in numpy
+        (:meth:`update` evaluates the entries with ``pair_of >= 0`` compiled)."""
+        pos = geom_xpos[self.geoms]
+        diff = pos[:, None, :] - pos[None, :, :]
+        return (np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+                - self.rbound[:, None] - self.rbound[None, :])
+
+    def update(self, t: float, best: Best) -> Best:
+        """``best`` updated with the frame in ``query.data`` (its geom poses computed).
+
+        Candidates are chosen once per frame against the frame's starting minimum (the
+        minimum only falls, so none is missed); each robot pair's distance is then
+        ``min(distmax, its candidates' distances)`` and the pairs update ``best`` in the
+        reference's order.
+        """
+        model, data, distmax = self.query.model, self.query.data, self.distmax
+        cut = max(min(distmax, best[0]), 0.0) + BOUND_SLACK
+        n = _close_pairs(data.geom_xpos, self._g1, self._g2, self._rsum, cut, self._out)
+        if n == 0 and best[0] <= distmax:
+            return best  # no pair of geoms can come closer than the minimum so far
+        d_min = [distmax] * len(self.pair_names)  # the reference's "at least distmax"
+        g1, g2, pair = self._g1_list, self._g2_list, self._pair
+        for k in self._out[:n].tolist():
+            p = pair[k]
+            d = self._geom_distance(model, data, g1[k], g2[k], distmax, None)
+            if d < d_min[p]:
+                d_min[p] = d
+        for p, name in enumerate(self.pair_names):
+            if d_min[p] < best[0]:
+                best = (float(d_min[p]), name, float(t))
+        return best
+
+
 def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
                      standoff: float = 0.005, progress: bool = False) -> dict[str, Any]:
     """Check ``schedule`` in 2D and replay it in 3D (see the module docstring); the
@@ -66,7 +182,8 @@ def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
     times = check_times(doc, max_frames)
     contacts: list[dict[str, Any]] = []
     unreachable: list[dict[str, Any]] = []
-    best = (np.inf, "", 0.0)
+    best: Best = (np.inf, "", 0.0)
+    distance = ArmDistance(query, scene.robots, distmax=1.0)
     iterator = times
     if progress:
         from tqdm import tqdm
@@ -80,10 +197,7 @@ def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
         for c in query.contacts(qpos):
             contacts.append({"time": float(t), "geom1": c.geom1, "geom2": c.geom2,
                              "robot1": c.owner1, "robot2": c.owner2, "dist": c.dist})
-        for a, b in combinations(range(len(scene.robots)), 2):
-            d, _, _ = query.min_distance(a, b, distmax=1.0)
-            if d < best[0]:
-                best = (d, f"{scene.robots[a]}-{scene.robots[b]}", float(t))
+        best = distance.update(float(t), best)  # query.contacts left the frame's geom poses
     min_sep = sep["min_separation"]
     return {
         "passed": sep["separation_violations"] == 0 and not contacts,

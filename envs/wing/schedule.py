@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.cities import Cities
-from assemblyzoo.envs.wing.metrics import two_stage_efficiency
 from assemblyzoo.envs.wing.two_stage import (
     NominalExecution,
     NominalPlan,
@@ -32,6 +31,7 @@ from assemblyzoo.planners.scheduling.deconflict import deconflict_sequences
 from assemblyzoo.planners.scheduling.greedy import greedy_simulate, nearest_neighbour_order
 from assemblyzoo.planners.scheduling.leftover import initial_leftover_schedule
 from assemblyzoo.planners.scheduling.market import Market, market_optimise
+from assemblyzoo.planners.scheduling.metrics import two_stage_efficiency
 from assemblyzoo.planners.scheduling.timeline import (
     KIND_NAMES,
     OVERLAP_EPS,

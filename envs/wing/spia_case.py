@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from assemblyzoo.envs.wing.cities import Cities
 from assemblyzoo.envs.wing.failures import sample_failures
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT, wing_cell
-from assemblyzoo.envs.wing.metrics import ideal_tool_changes, tool_switch_efficiency
 from assemblyzoo.envs.wing.two_stage import (
     NominalExecution,
     NominalPlan,
@@ -37,9 +36,11 @@ from assemblyzoo.envs.wing.two_stage import (
     nominal_plan,
 )
 from assemblyzoo.envs.wing.types import TOOL_CHANGE_TIME, FailureInstance
+from assemblyzoo.frozen import read_only
 from assemblyzoo.planners.scheduling.deconflict import deconflict_sequences
 from assemblyzoo.planners.scheduling.leftover import initial_leftover_schedule
 from assemblyzoo.planners.scheduling.market import Market, market_optimise
+from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes, tool_switch_efficiency
 from assemblyzoo.planners.scheduling.spia import SpiaProblem
 from assemblyzoo.planners.scheduling.timeline import REPAIR, TASK, TOOL_CHANGE, WAIT, Timeline
 
@@ -60,14 +61,11 @@ class LeftoverCase:
 
 
 @functools.cache
-def _plan(coa: int, tool_layout: str) -> NominalPlan:
-    return nominal_plan(wing_cell(coa, tool_layout))
-
-
 def plan_for(coa: int, tool_layout: str = DEFAULT_TOOL_LAYOUT) -> NominalPlan:
-    """The (cached) Ch. 3 nominal plan of the mock wing in condition ``coa`` with its tools
-    laid out per ``tool_layout`` (``geometry.TOOL_LAYOUTS``)."""
-    return _plan(coa, tool_layout)
+    """The Ch. 3 nominal plan of the mock wing in condition ``coa`` with its tools laid out per
+    ``tool_layout`` (``geometry.TOOL_LAYOUTS``): computed once per process and shared, so its
+    arrays are read-only. The one cache of the nominal plan (the envs use it too)."""
+    return read_only(nominal_plan(wing_cell(coa, tool_layout)))
 
 
 def generate_case(profile: str, seed: int, coa: int = 1,

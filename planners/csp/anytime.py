@@ -1,8 +1,10 @@
 """Seed A Algorithm 1 (§IV): the all-regrasps plan, then anytime regrasp minimisation.
 
 :func:`impose_transfers` is the public step (seed plan, transfer constraints, budget in; plan
-or failure and work out); :func:`anytime_regrasp` is Alg. 1 as a generator that yields every
-improvement as it comes, so a caller stops it whenever planning costs more than regrasping.
+or failure and work out); :class:`AnytimeRegrasp` is Alg. 1's state, stepped one local search
+at a time (by Alg. 1's own priority or by a caller: ChairAnytime-v0); :func:`anytime_regrasp`
+is Alg. 1 as a generator over it that yields every improvement as it comes, so a caller stops
+it whenever planning costs more than regrasping.
 
 DECISIONS where seed A is silent:
 
@@ -28,7 +30,6 @@ DECISIONS where seed A is silent:
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -36,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.planners.csp.backtracking import backtracking_search, solve_groups
+from assemblyzoo.planners.csp.fallback import fallback_combinations
 from assemblyzoo.planners.csp.min_conflicts import min_conflicts, neighbourhood_levels
 from assemblyzoo.planners.csp.model import (
     CSP,
@@ -94,14 +96,16 @@ def impose_transfers(csp: CSP, seed: NDArray[np.int64], choices: Sequence[Transf
                      h_levels: Sequence[int] | None = None,
                      steps_per_variable: int = STEPS_PER_VARIABLE,
                      step_doublings: int = STEP_DOUBLINGS,
-                     index: BitIndex | None = None) -> ImposeResult:
+                     index: BitIndex | None = None,
+                     stop: Callable[[], bool] | None = None) -> ImposeResult:
     """Seed A Alg. 1 line 9, SOLVECSPLOCAL(T, h, seed), over enlarging h.
 
     Imposes the transfer constraints ``choices`` on the collision CSP and repairs ``seed``
     (a complete plan) locally: min-conflicts (seed A's choice) or backtracking (complete,
     Prop. 4.2) over the neighbourhood of size h, the rest frozen at ``seed``. ``h_levels``
     default 0, 1, ... until the neighbourhood stops growing (:func:`level_count`).
-    ``budget`` caps work (assignments + min-conflicts steps) over all levels.
+    ``budget`` caps work (assignments + min-conflicts steps) over all levels; ``stop()`` (a
+    wall-clock cap) ends a backtracking search within ``STOP_EVERY`` assignments: "stopped".
     """
     if method not in LOCAL_METHODS:
         raise ValueError(f"method must be one of {LOCAL_METHODS}, got {method!r}")
@@ -128,9 +132,12 @@ def impose_transfers(csp: CSP, seed: NDArray[np.int64], choices: Sequence[Transf
             nb_set = set(nb)
             fixed = {v: int(seed[v]) for v in range(csp.n_vars) if v not in nb_set}
             res = backtracking_search(csp, variables=nb, fixed=fixed, rng=rng, budget=left,
-                                      index=idx)
+                                      index=idx, stop=stop)
+            if res.status == "stopped":
+                return ImposeResult("stopped", None, stats, h, grew)
         stats.add(res.stats)
         if res.solved:
+            assert res.assignment is not None
             plan = res.assignment.copy()
             free = plan < 0  # backtracking leaves unconnected variables unassigned
             plan[free] = seed[free]
@@ -162,35 +169,176 @@ class AnytimeReport:
     stats: SearchStats
 
 
-def fallback_combinations(csp: CSP, kept: Sequence[TransferChoice], order: Sequence[int],
-                          j: int) -> Iterator[tuple[TransferChoice, ...]]:
-    """The (|kept| + 1)-combinations on distinct transfers that drop exactly j kept ones, lazily.
+class AnytimeRegrasp:
+    """The state of one run of seed A Alg. 1 (§IV); :func:`anytime_regrasp` steps it.
 
-    j = 0 are the prioritised combinations (kept + one); j = 1, ..., |kept| partition every
-    other (|kept| + 1)-combination by how many constraints it shares with ``kept`` (module
-    DECISION). A dropped transfer can come back only through another alternative, so at most
-    (transfers not kept - 1) single-alternative constraints are dropped.
+    The constructor runs lines 1-3 (the all-regrasps plan, :func:`solve_groups`; ``plan`` is
+    None and ``end`` "no plan" when ``budget`` is too small for it) and opens the first epoch.
+    An epoch is lines 4-6 for the current plan: ``kept`` (its satisfied transfers, S),
+    ``prioritised`` (the transfer constraints t on the other transfers in the order drawn from
+    ``rng``, §IV-B: the combinations S + t), ``order`` (the transfer order, drawn next, that
+    :func:`fallback_combinations` ranks by), ``tries[t]`` (the next h of S + t) and
+    ``levels[t]`` (:func:`level_count`: h grows while tries < levels). Lines 7-9:
+    :meth:`impose` runs one local search of S + t at h = tries[t]; :meth:`next_choice` is
+    Alg. 1's own t (lowest h, then prioritised order: line 7 over h outside line 8 over the
+    combinations); :meth:`fallback` runs the phases j >= 1 (module DECISION) once no t is
+    left. A success (lines 10-11) replaces ``plan`` and opens a new epoch.
+
+    ``end``: "" (running), "no plan", "all kept" / "max transfers" (line 4: n past
+    MaxTransferConstraints), "budget" (``total.work`` reached ``budget``), "exhausted" (no
+    prioritised t left: only :meth:`fallback` can still improve), "failed" (the fallback found
+    nothing either: Alg. 1 ends), "stop" (``fallback``'s ``stop()`` turned true).
     """
-    rank = {e: i for i, e in enumerate(order)}
-    ranked = sorted(kept, key=lambda c: rank[c[0]])
-    single = [c for c in ranked if len(csp.transfers[c[0]].alternatives) == 1]
-    multi = [c for c in ranked if len(csp.transfers[c[0]].alternatives) > 1]
-    spare = len(csp.transfers) - len(ranked) - 1
-    for j_multi in range(min(j, len(multi)) + 1):
-        if j - j_multi > spare:
-            continue
-        for drop_single in itertools.combinations(single, j - j_multi):
-            for drop_multi in itertools.combinations(multi, j_multi):
-                drop = set(drop_single) | set(drop_multi)
-                stay = [c for c in ranked if c not in drop]
-                used = {e for e, _ in stay} | {e for e, _ in drop_single}
-                others = [e for e in order if e not in used]
-                for subset in itertools.combinations(others, j + 1):
-                    alts = [range(len(csp.transfers[e].alternatives)) for e in subset]
-                    for ks in itertools.product(*alts):
-                        add = list(zip(subset, ks, strict=True))
-                        if not drop.intersection(add):
-                            yield tuple(sorted((*stay, *add)))
+
+    def __init__(self, csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
+                 method: str = "min-conflicts", steps_per_variable: int = STEPS_PER_VARIABLE,
+                 step_doublings: int = STEP_DOUBLINGS, max_transfers: int | None = None,
+                 stop: Callable[[], bool] | None = None) -> None:
+        self.csp, self.rng, self.budget, self.method = csp, rng, budget, method
+        self.stop = stop  # a wall-clock cap, asked inside backtracking searches too
+        self.steps_per_variable, self.step_doublings = steps_per_variable, step_doublings
+        self.limit = len(csp.transfers) if max_transfers is None else min(
+            max_transfers, len(csp.transfers))
+        self.index = BitIndex(csp)
+        self.total = SearchStats()
+        self.imposed: tuple[TransferChoice, ...] = ()  # the combination that gave ``plan``
+        self.h = 0  # the h at which it did
+        self.improvements = 0
+        self.kept: tuple[TransferChoice, ...] = ()
+        self.prioritised: tuple[TransferChoice, ...] = ()
+        self.order: list[int] = []
+        self.tries: dict[TransferChoice, int] = {}
+        self.levels: dict[TransferChoice, int] = {}
+        self.end = ""
+        first = solve_groups(csp, rng=rng, budget=budget, index=self.index,  # lines 1-3
+                             stop=stop)
+        self.total.add(first.stats)
+        self.plan: NDArray[np.int64] | None = first.assignment if first.solved else None
+        if self.plan is None:
+            if first.status == "unsat":
+                raise UnsatisfiableError("an operation has no collision-free assignment: the "
+                                         "problem is infeasible at this sampling resolution")
+            self.end = "no plan"
+            return
+        self._new_epoch()
+
+    def report(self) -> AnytimeReport:
+        """The current plan as Alg. 1 reports it (``stats`` cumulative, copied)."""
+        if self.plan is None:
+            raise RuntimeError("no plan: the budget was too small for the all-regrasps plan")
+        plan = self.plan
+        return AnytimeReport(plan.copy(), regrasp_count(self.csp, plan),
+                             satisfied_transfers(self.csp, plan), self.imposed,
+                             len(self.imposed), self.h, self.total.copy())
+
+    def combo(self, choice: TransferChoice) -> tuple[TransferChoice, ...]:
+        """The prioritised combination S + t of ``choice`` (sorted)."""
+        return tuple(sorted((*self.kept, choice)))
+
+    def available(self) -> list[TransferChoice]:
+        """Prioritised choices whose neighbourhood still grows at their next h, in order."""
+        if self.end:
+            return []
+        return [c for c in self.prioritised if self.tries[c] < self.levels[c]]
+
+    def next_choice(self) -> TransferChoice | None:
+        """Alg. 1's own choice (lines 7-8): lowest tries, then prioritised order; None if none.
+
+        Alg. 1's "for h: for combination" with the combinations that no longer grow at h
+        skipped (:func:`impose_transfers` returns at once for them, no work, no draws).
+        """
+        offered = self.available()
+        if not offered:
+            return None
+        low = min(self.tries[c] for c in offered)
+        return next(c for c in offered if self.tries[c] == low)
+
+    def impose(self, choice: TransferChoice) -> ImposeResult:
+        """Line 9 for S + ``choice`` at h = tries[choice] (one local search, one h)."""
+        if choice not in self.available():
+            raise ValueError(f"{choice} is not available: kept already, not a transfer "
+                             f"constraint, or no larger neighbourhood to try (end {self.end!r})")
+        h = self.tries[choice]
+        self.tries[choice] = h + 1  # before the search: a success opens a new epoch
+        res = self._search(self.combo(choice), h)
+        if not res.solved:
+            self._check_end()
+        return res
+
+    def fallback(self, stop: Callable[[], bool] | None = None) -> ImposeResult | None:
+        """Phases j = 1, ..., |S| of the current epoch (module DECISION), planner-only.
+
+        Every (|S| + 1)-combination that drops j kept constraints
+        (:func:`fallback_combinations`), level by level h until none grows. ``stop()`` is
+        checked before every local search. Returns the success (a new epoch), or None with
+        ``end`` "budget", "stop" or "failed".
+        """
+        if self.end != "exhausted":
+            raise RuntimeError(f"fallback runs once the prioritised phase is exhausted "
+                               f"(end {self.end!r})")
+        for j in range(1, len(self.kept) + 1):
+            h = 0
+            while True:
+                any_grew = False
+                for combo in fallback_combinations(self.csp, self.kept, self.order, j):
+                    if self.budget - self.total.work <= 0:
+                        self.end = "budget"
+                        return None
+                    if stop is not None and stop():
+                        self.end = "stop"
+                        return None
+                    res = self._search(combo, h)
+                    any_grew = any_grew or res.grew
+                    if res.solved:
+                        return res
+                if not any_grew:
+                    break
+                h += 1
+        self.end = "failed"
+        return None
+
+    def _search(self, combo: tuple[TransferChoice, ...], h: int) -> ImposeResult:
+        """Line 9 at one h; on success lines 10-11: the new plan and a new epoch."""
+        assert self.plan is not None  # an epoch is open
+        res = impose_transfers(self.csp, self.plan, combo, rng=self.rng,
+                               budget=self.budget - self.total.work, method=self.method,
+                               h_levels=(h,), steps_per_variable=self.steps_per_variable,
+                               step_doublings=self.step_doublings, index=self.index,
+                               stop=self.stop)
+        self.total.add(res.stats)
+        if res.status == "stopped":
+            self.end = "stop"
+        if res.solved:
+            self.plan, self.imposed, self.h = res.assignment, combo, res.h
+            self.improvements += 1
+            self._new_epoch()
+        return res
+
+    def _new_epoch(self) -> None:
+        """Lines 4-6 for the current plan: S, n = |S| + 1, the two orders drawn from rng."""
+        csp, plan = self.csp, self.plan
+        assert plan is not None
+        self.kept = satisfied_transfers(csp, plan)
+        if len(self.kept) + 1 > self.limit:
+            self.end = "all kept" if self.limit == len(csp.transfers) else "max transfers"
+            self.prioritised, self.tries, self.levels = (), {}, {}
+            return
+        kept_transfers = {e for e, _ in self.kept}
+        extra = [c for c in csp.choices() if c[0] not in kept_transfers]
+        self.prioritised = tuple(extra[i] for i in self.rng.permutation(len(extra)))
+        self.order = [int(e) for e in self.rng.permutation(len(csp.transfers))]
+        self.tries = dict.fromkeys(self.prioritised, 0)
+        self.levels = {c: level_count(csp, plan, self.combo(c), method=self.method,
+                                      step_doublings=self.step_doublings, index=self.index)
+                       for c in self.prioritised}
+        self._check_end()
+
+    def _check_end(self) -> None:
+        self.end = ""
+        if self.total.work >= self.budget:
+            self.end = "budget"
+        elif not self.available():
+            self.end = "exhausted"
 
 
 def anytime_regrasp(csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
@@ -201,64 +349,28 @@ def anytime_regrasp(csp: CSP, rng: np.random.Generator, *, budget: int = 10**7,
     """Seed A Algorithm 1 as an anytime generator of ever better plans.
 
     Yields the all-regrasps plan (lines 1-3), then each plan with fewer regrasps as found
-    (lines 4-11, :func:`impose_transfers` with one h per call). Stops when no combination
-    succeeds at any h, at ``max_transfers`` (MaxTransferConstraints), or when ``budget`` work
-    units (cumulative ``stats.work``) are spent, or when ``stop()`` turns true (checked
-    before every local search; a wall-clock cap for CLI experiments). Raises
-    :class:`UnsatisfiableError` when an operation alone has no solution.
+    (lines 4-11: :class:`AnytimeRegrasp` stepped at its own :meth:`~AnytimeRegrasp.next_choice`,
+    then its :meth:`~AnytimeRegrasp.fallback`). Stops when no combination succeeds at any h,
+    at ``max_transfers`` (MaxTransferConstraints), or when ``budget`` work units (cumulative
+    ``stats.work``) are spent, or when ``stop()`` turns true (checked before every local
+    search; a wall-clock cap for CLI experiments). Raises :class:`UnsatisfiableError` when an
+    operation alone has no solution.
     """
-    index = BitIndex(csp)
-    total = SearchStats()
-    first = solve_groups(csp, rng=rng, budget=budget, index=index)
-    total.add(first.stats)
-    if not first.solved:
-        if first.status == "unsat":
-            raise UnsatisfiableError("an operation has no collision-free assignment: the "
-                                     "problem is infeasible at this sampling resolution")
+    state = AnytimeRegrasp(csp, rng, budget=budget, method=method,
+                           steps_per_variable=steps_per_variable,
+                           step_doublings=step_doublings, max_transfers=max_transfers,
+                           stop=stop)
+    if state.plan is None:
         return
-    best = first.assignment
-    yield AnytimeReport(best.copy(), regrasp_count(csp, best), satisfied_transfers(csp, best),
-                        (), 0, 0, total.copy())
-    limit = len(csp.transfers) if max_transfers is None else min(max_transfers,
-                                                                  len(csp.transfers))
+    yield state.report()
     while True:
-        kept = satisfied_transfers(csp, best)
-        n = len(kept) + 1
-        if n > limit:
+        if state.end == "exhausted":
+            if state.fallback(stop) is None:
+                return
+        elif state.end:
             return
-        kept_transfers = {e for e, _ in kept}
-        extra = [c for c in csp.choices() if c[0] not in kept_transfers]
-        extra = [extra[i] for i in rng.permutation(len(extra))]
-        prioritised = [tuple(sorted((*kept, c))) for c in extra]
-        order = [int(e) for e in rng.permutation(len(csp.transfers))]
-        found = None
-        for j in range(len(kept) + 1):  # phase j: combinations that drop j kept constraints
-            h = 0
-            while found is None:
-                any_grew = False
-                combos = (iter(prioritised) if j == 0
-                          else fallback_combinations(csp, kept, order, j))
-                for combo in combos:
-                    left = budget - total.work
-                    if left <= 0 or (stop is not None and stop()):
-                        return
-                    res = impose_transfers(csp, best, combo, rng=rng, budget=left,
-                                           method=method, h_levels=(h,),
-                                           steps_per_variable=steps_per_variable,
-                                           step_doublings=step_doublings, index=index)
-                    total.add(res.stats)
-                    any_grew = any_grew or res.grew
-                    if res.solved:
-                        found = (res, combo)
-                        break
-                if found is None and not any_grew:
-                    break
-                h += 1
-            if found is not None:
-                break
-        if found is None:
+        elif stop is not None and stop():
             return
-        res, combo = found
-        best = res.assignment
-        yield AnytimeReport(best.copy(), regrasp_count(csp, best),
-                            satisfied_transfers(csp, best), combo, n, res.h, total.copy())
+        elif not state.impose(state.next_choice()).solved:  # type: ignore[arg-type]
+            continue  # (``end`` is "" only while next_choice() has a choice)
+        yield state.report()

@@ -8,11 +8,13 @@ the budget counts assignments (values tried).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
 from assemblyzoo.planners.csp.model import CSP, BitIndex, SearchResult, SearchStats
+
+STOP_EVERY = 256  # assignments between two calls of ``stop()`` (a cap honoured within ms)
 
 
 def _bits(mask: int) -> list[int]:
@@ -28,7 +30,8 @@ def backtracking_search(csp: CSP, *, variables: Sequence[int] | None = None,
                         fixed: Mapping[int, int] | None = None,
                         rng: np.random.Generator | None = None, budget: int | None = None,
                         mrv: bool = True, forward_checking: bool = True,
-                        index: BitIndex | None = None) -> SearchResult:
+                        index: BitIndex | None = None,
+                        stop: Callable[[], bool] | None = None) -> SearchResult:
     """Assign ``variables`` (default: all not in ``fixed``) consistently with ``fixed``.
 
     ``fixed`` values are not searched (a local neighbourhood's boundary, seed A §IV-B);
@@ -37,7 +40,8 @@ def backtracking_search(csp: CSP, *, variables: Sequence[int] | None = None,
     without, values are tried in index order. ``mrv`` picks the variable with the fewest
     remaining values (ties: most neighbours, then lowest index); ``forward_checking`` prunes
     the neighbours' domains after each assignment. ``budget`` caps ``stats.assignments``:
-    status "budget" when reached, "unsat" when the space is exhausted.
+    status "budget" when reached, "unsat" when the space is exhausted. ``stop()`` (a
+    wall-clock cap) is asked every ``STOP_EVERY`` assignments: status "stopped" once true.
     """
     idx = index if index is not None else BitIndex(csp)
     stats = SearchStats(calls=1)
@@ -100,6 +104,8 @@ def backtracking_search(csp: CSP, *, variables: Sequence[int] | None = None,
         frame[2] = pos + 1
         if budget is not None and stats.assignments >= budget:
             return SearchResult("budget", None, stats)
+        if stop is not None and stats.assignments % STOP_EVERY == 0 and stop():
+            return SearchResult("stopped", None, stats)
         stats.assignments += 1
         ok = True
         for u in idx.neighbours[v]:
@@ -133,7 +139,8 @@ def backtracking_search(csp: CSP, *, variables: Sequence[int] | None = None,
 
 
 def solve_groups(csp: CSP, *, rng: np.random.Generator | None = None,
-                 budget: int | None = None, index: BitIndex | None = None) -> SearchResult:
+                 budget: int | None = None, index: BitIndex | None = None,
+                 stop: Callable[[], bool] | None = None) -> SearchResult:
     """Solve each group (operation) on its own: seed A Alg. 1 lines 1-3, "all-regrasps".
 
     Without transfer constraints the constraint graph splits into one component per operation
@@ -148,10 +155,11 @@ def solve_groups(csp: CSP, *, rng: np.random.Generator | None = None,
     for g in sorted(set(csp.groups)):
         left = None if budget is None else max(budget - stats.assignments, 0)
         res = backtracking_search(csp, variables=csp.group_variables(g), rng=rng, budget=left,
-                                  index=idx)
+                                  index=idx, stop=stop)
         stats.add(res.stats)
         if not res.solved:
             return SearchResult(res.status, None, stats)
+        assert res.assignment is not None  # solved
         members = list(csp.group_variables(g))
         plan[members] = res.assignment[members]
     return SearchResult("solved", plan, stats)

@@ -15,7 +15,8 @@ DECISION (pruning): before its first step, min-conflicts makes the free variable
 consistent (AC-3, Russell & Norvig ch. 6) with the frozen ones fixed at the seed. A wiped-out
 domain proves the neighbourhood cannot be repaired (status "unsat", no steps spent); otherwise
 values without support are never tried. The steps and AC-3 run compiled
-(:mod:`.min_conflicts_kernel`).
+(:mod:`.min_conflicts_kernel`, :mod:`.arc_consistency_kernel`; their pure-Python references,
+tested equal, are in :mod:`.kernel_reference`).
 """
 
 from __future__ import annotations
@@ -25,14 +26,13 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.planners.csp.arc_consistency_kernel import arc_consistency
+from assemblyzoo.planners.csp.dense_csp import DenseCSP, dense_csp
 from assemblyzoo.planners.csp.min_conflicts_kernel import (
     BUDGET,
     NEED_DRAWS,
     SOLVED,
     UNSAT,
-    DenseCSP,
-    arc_consistency,
-    dense_csp,
     min_conflicts_steps,
 )
 from assemblyzoo.planners.csp.model import BitIndex, SearchResult, SearchStats
@@ -87,17 +87,33 @@ def _chains(index: BitIndex, free: set[int]) -> dict[int, tuple[int, ...]]:
 def _link_lists(index: BitIndex, dense: DenseCSP) -> tuple[NDArray[np.int64], ...]:
     """The imposed transfer constraints as kernel lists: partners, packed-row offsets, reverse."""
     partners: list[list[int]] = [[] for _ in range(index.csp.n_vars)]
-    for x, y in index.links:
+    seen: set[tuple[int, int]] = set()
+    for x, y in index.links:  # a pair listed twice (either way round) is one constraint
+        if (min(x, y), max(x, y)) in seen:
+            continue
+        seen.add((min(x, y), max(x, y)))
         partners[x].append(y)
         partners[y].append(x)
     lk_ptr = np.concatenate([[0], np.cumsum([len(p) for p in partners])]).astype(np.int64)
     lk = np.array([u for p in partners for u in p], dtype=np.int64)
     entry = {(v, u): k for v, p in enumerate(partners)
              for k, u in enumerate(p, start=int(lk_ptr[v]))}
-    order = sorted(entry, key=entry.get)
+    order = sorted(entry, key=entry.__getitem__)
     lk_off = np.array([dense.link_off[vu] for vu in order], dtype=np.int64)
     lk_rev = np.array([entry[(u, v)] for (v, u) in order], dtype=np.int64)
     return lk_ptr, lk, lk_off, lk_rev
+
+
+def _chain_arrays(chains: dict[int, tuple[int, ...]], n_vars: int
+                  ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The chains as kernel arrays: each variable's chain (-1: none), chain offsets, members."""
+    chain_of = np.full(n_vars, -1, dtype=np.int64)
+    members = sorted(set(chains.values()))
+    for c, chain in enumerate(members):
+        chain_of[list(chain)] = c
+    chain_ptr = np.concatenate([[0], np.cumsum([len(c) for c in members])]).astype(np.int64)
+    chain_members = np.array([v for c in members for v in c], dtype=np.int64)
+    return chain_of, chain_ptr, chain_members
 
 
 def _arc_consistency(dense: DenseCSP, assign: NDArray[np.int64], free_mask: NDArray[np.bool_],
@@ -165,18 +181,13 @@ def min_conflicts(index: BitIndex, initial: NDArray[np.int64], *, rng: np.random
     dense: DenseCSP = index.memo("dense", dense_csp)
     free_mask = np.zeros(csp.n_vars, dtype=np.bool_)
     free_mask[free] = True
-    chain_of = np.full(csp.n_vars, -1, dtype=np.int64)
-    members = sorted(set(chains.values()))
-    for c, chain in enumerate(members):
-        chain_of[list(chain)] = c
-    chain_ptr = np.concatenate([[0], np.cumsum([len(c) for c in members])]).astype(np.int64)
-    chain_members = np.array([v for c in members for v in c], dtype=np.int64)
+    chain_of, chain_ptr, chain_members = _chain_arrays(chains, csp.n_vars)
     lk_ptr, lk, lk_off, lk_rev = _link_lists(index, dense)
     ok, mask, checks = _arc_consistency(dense, assign, free_mask, lk_ptr, lk, lk_off, lk_rev)
     stats.checks += checks
     if not ok:  # no assignment of the free variables fits the frozen ones
         return SearchResult("unsat", None, stats)
-    longest = max((len(c) for c in members), default=1)
+    longest = max((len(c) for c in chains.values()), default=1)
     block = 4 * (longest + 2) + 4 * min(max_steps, 4096)
     while True:
         draws = rng.random(block)

@@ -24,6 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+#: a complete plan: the value index of every variable (a list or an int64 array)
+Assignment = Sequence[int] | NDArray[np.int64]
+
 TransferChoice = tuple[int, int]  # (index into CSP.transfers, index into its alternatives)
 
 
@@ -185,7 +188,7 @@ def violated_constraints(csp: CSP, assignment: Sequence[int],
     return out
 
 
-def satisfied_transfers(csp: CSP, assignment: Sequence[int]) -> tuple[TransferChoice, ...]:
+def satisfied_transfers(csp: CSP, assignment: Assignment) -> tuple[TransferChoice, ...]:
     """For each satisfied transfer, its first satisfied alternative (a kept transfer)."""
     out = []
     for e, t in enumerate(csp.transfers):
@@ -196,7 +199,7 @@ def satisfied_transfers(csp: CSP, assignment: Sequence[int]) -> tuple[TransferCh
     return tuple(out)
 
 
-def regrasp_count(csp: CSP, assignment: Sequence[int]) -> int:
+def regrasp_count(csp: CSP, assignment: Assignment) -> int:
     """Potential regrasps the plan does not remove (seed A §IV: the cost to minimise)."""
     return len(csp.transfers) - len(satisfied_transfers(csp, assignment))
 

@@ -60,6 +60,7 @@ def naive_csp(csp: CSP, *, budget: int | None = None, rng: np.random.Generator |
                 stats.add(res.stats)
                 if res.solved:
                     plan = res.assignment
+                    assert plan is not None
                     return NaiveResult("optimal", plan, regrasp_count(csp, plan), choices,
                                        stats)
                 if res.status == "budget":

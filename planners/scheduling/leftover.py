@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.planners.scheduling.placement import (
+from assemblyzoo.planners.scheduling.city_placement import (
     CitySchedule,
     best_placement,
     sequence_arrays,

@@ -292,7 +292,8 @@ def _timed_hint(p: SpiaProblem, hint: Sequence[Timeline] | Sequence[Sequence[int
     timelines = [h for h in hint if isinstance(h, Timeline)]
     if timelines and len(timelines) != len(hint):
         raise ValueError("a hint is either one Timeline or one task order per robot, not both")
-    orders = orders_of(timelines) if timelines else [[int(k) for k in o] for o in hint]
+    orders = (orders_of(timelines) if timelines else
+              [[int(k) for k in o] for o in hint if not isinstance(o, Timeline)])
     starts, ms = timed_orders(p, orders)
     if timelines:
         own = np.zeros(len(p.service_time), dtype=np.int64)

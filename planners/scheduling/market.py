@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from assemblyzoo.planners.scheduling.placement import best_placement
+from assemblyzoo.planners.scheduling.city_placement import best_placement
 
 
 @dataclass(frozen=True, slots=True)

@@ -93,7 +93,7 @@ def _limit(problem: SpiaProblem) -> int:
 
 def _finish(auction: SpiaAuction, heuristic: Heuristic, limit: int) -> list[int]:
     """Play ``heuristic`` to the end in place; returns the decisions played (ids)."""
-    played = []
+    played: list[int] = []
     while not auction.done and len(played) < limit:
         auction.step(heuristic)
         played.append(heuristic.id)

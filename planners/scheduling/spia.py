@@ -40,45 +40,13 @@ from numpy.typing import NDArray
 
 from assemblyzoo.planners.scheduling.heuristics import PRIORITY_BETA, Heuristic
 from assemblyzoo.planners.scheduling.spia_kernels import best_bid, item_rows
+from assemblyzoo.planners.scheduling.spia_types import SpiaProblem, SpiaResult, SpiaStats
 from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT, Timeline
 
+__all__ = ["SpiaAuction", "SpiaProblem", "SpiaResult", "SpiaStats", "W_CAP", "pruned_placements",
+           "result_of", "spia"]
 W_CAP = 100.0  # ft
 WAIT_MARGIN = 1.0  # s
-
-
-@dataclass(frozen=True, slots=True)
-class SpiaProblem:
-    """A tool-typed leftover case as plain arrays (seed B §5.3)."""
-
-    service_time: NDArray[np.float64]  # (n,) s
-    x: NDArray[np.float64]  # (n,) ft
-    y: NDArray[np.float64]  # (n,) ft
-    radius: NDArray[np.float64]  # (n,) ft
-    tool: NDArray[np.int64]  # (n,)
-    ability: NDArray[np.bool_]  # (R, n)
-    current_tool: NDArray[np.int64]  # (R,)
-    t0: float  # s, start of the leftover stage
-    threshold: float  # rho * d_ee (ft)
-    tool_change_time: float = 420.0
-
-    @property
-    def n_robots(self) -> int:
-        return self.ability.shape[0]
-
-    @property
-    def overlap(self) -> NDArray[np.int64]:
-        """(n,) number of robots that reach each task (its reach overlap)."""
-        return self.ability.sum(axis=0)
-
-
-@dataclass(slots=True)
-class SpiaStats:
-    rounds: int = 0  # bidding rounds (lines 9-33)
-    initialised: int = 0  # initial current layers set (lines 6-7)
-    purchases: int = 0
-    waits: int = 0
-    jumps: int = 0
-    bids_evaluated: int = 0
 
 
 @dataclass(slots=True)
@@ -375,18 +343,6 @@ class SpiaAuction:
                              np.array(r.dur, dtype=np.float64), p.x, p.y, p.radius, p.t0)
             r.cache = ((rows[5], rows[2], rows[3], rows[4]), rows[:5], r.version)
         return r.cache
-
-
-@dataclass(frozen=True, slots=True)
-class SpiaResult:
-    """Per robot timelines (task ids index the problem's tasks) and counts."""
-
-    timelines: tuple[Timeline, ...]
-    tool_changes: NDArray[np.int64]  # (R,)
-    jumps: NDArray[np.int64]  # (R,) layer jumps (the initial layer is not a jump)
-    makespan: NDArray[np.float64]  # (R,) s, from t0
-    stats: SpiaStats
-    complete: bool  # every task scheduled
 
 
 def _trim(tl: Timeline) -> Timeline:

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.features import FEATURES, characteristic_variables
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
@@ -24,6 +25,7 @@ from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.spia import spia
 from assemblyzoo.policies.features import efficiency_columns, feature_columns
+from assemblyzoo.seeding import derived_seed
 
 CHUNK = 25
 """cases per backend task and per part file"""
@@ -31,7 +33,7 @@ CHUNK = 25
 
 def case_seed(seed: int, case: int) -> int:
     """The failure-instance seed of case ``case`` of a dataset seeded ``seed``."""
-    return int(np.random.SeedSequence([int(seed), int(case)]).generate_state(1)[0])
+    return derived_seed((seed, case))
 
 
 def heuristic_columns(prefix: str) -> list[str]:
@@ -110,3 +112,13 @@ def generate(profile: str, cases: int, seed: int, out: str | Path | None = None,
     # _chunk and CHUNK are looked up here, at call time, so that a test may patch them
     return generate_dataset(profile, cases, seed, out, LocalBackend(workers), resume, progress,
                             chunk_fn=_chunk, chunk=CHUNK)
+
+
+def extended_features_for_frame(frame: Any, coa: int = 1) -> NDArray[np.float64]:
+    """(n, len(EXTENDED)) for every row of a SPIA dataset, regenerating each case from its
+    ``profile`` and case ``seed`` columns (``envs.wing.spia_case.generate_case``)."""
+    from assemblyzoo.policies.case_features import EXTENDED, extended_features
+
+    rows = [extended_features(generate_case(str(p), int(s), coa).problem)
+            for p, s in zip(frame["profile"], frame["seed"], strict=True)]
+    return np.vstack(rows) if rows else np.zeros((0, len(EXTENDED)))

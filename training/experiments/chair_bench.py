@@ -130,7 +130,7 @@ def plot_fig5(runs: list[list[dict[str, float]]], optimum: int | None, path: str
     fig, ax = plt.subplots(figsize=(6, 4))
     groups: dict[int, list[list[dict[str, float]]]] = {}
     for curve in runs:
-        groups.setdefault(curve[-1]["regrasps"], []).append(curve)
+        groups.setdefault(int(curve[-1]["regrasps"]), []).append(curve)
     for final, curves in sorted(groups.items()):
         counts = sorted({p["regrasps"] for c in curves for p in c}, reverse=True)
         mean, std = [], []
@@ -158,6 +158,7 @@ def run_benchmark(args: ChairBenchArgs, progress: bool = False) -> dict[str, Any
     from assemblyzoo.envs.chair.problem import build_problem, task_for
     from assemblyzoo.envs.chair.stairs_grid import scaling_params
     from assemblyzoo.planners.csp.cpsat import cpsat_min_regrasps
+    from assemblyzoo.training.experiments.scaling_bench import warm_up
 
     if args.runs < 1:
         raise ValueError(f"--runs must be >= 1, got {args.runs}")
@@ -166,6 +167,7 @@ def run_benchmark(args: ChairBenchArgs, progress: bool = False) -> dict[str, Any
                             use_cache=not args.no_cache, progress=progress)
     load_seconds = time.perf_counter() - t0
     cp = cpsat_min_regrasps(problem.csp, time_limit=120, workers=1)
+    warm_up()  # numba's kernels compiled before the first timed run, not inside it
     runs = []
     for s in tqdm(range(args.seed, args.seed + args.runs), disable=not progress,
                   desc="chair Alg. 1 runs"):

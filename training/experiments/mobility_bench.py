@@ -20,11 +20,14 @@ reported, never used as budgets.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
+
+from assemblyzoo.seeding import child_sequences
 
 METHODS = ("baseline", "placement", "citysplit", "citysplit_one_rail", "citysplit_all",
            "citysplit_iterated", "citysplit_all_iterated", "citysplit_mobile_preplaced")
@@ -165,18 +168,33 @@ def _costs(per: dict[str, Any], eps_nom: float) -> float:
     return rail
 
 
-def run_benchmark(profiles: list[str], cases: int, seed: int, coas: list[int],
-                  bottom: float = 0.15, increments: int = 5, events: int = 3,
-                  progress: bool = False, plots: str = "", reach_map: bool = False
-                  ) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class MobilityBenchArgs:
+    """The parameters of ``bench mobility`` (its CLI options of the same names)."""
+
+    profiles: tuple[str, ...] = ("ch4-1", "ch4-2", "ch4-3", "ch4-4", "ch4-5")
+    cases: int = 300
+    seed: int = 0
+    coas: tuple[int, ...] = (1,)
+    bottom: float = 0.15
+    increments: int = 5
+    events: int = 3
+    plots: str = ""
+    reach_map: bool = False
+
+
+def run_benchmark(args: MobilityBenchArgs, progress: bool = False) -> dict[str, Any]:
     """Run the experiment; JSON-ready result (keys of issue 8)."""
+    profiles, cases, seed, coas = list(args.profiles), args.cases, args.seed, list(args.coas)
+    bottom, increments, events = args.bottom, args.increments, args.events
+    plots, reach_map = args.plots, args.reach_map
     from assemblyzoo.envs.wing.geometry import wing_cell
     from assemblyzoo.envs.wing.two_stage import nominal_plan
 
     if cases < 1:
         raise ValueError(f"--cases must be >= 1, got {cases}")
     t_start = time.perf_counter()
-    seqs = np.random.SeedSequence(seed).spawn(len(coas) * len(profiles))
+    seqs = child_sequences(seed, len(coas) * len(profiles))
     n_low = max(1, int(round(bottom * cases)))
     bar = tqdm(total=n_low * len(profiles) * len(coas), disable=not progress, desc="mobility")
     per_coa: dict[str, Any] = {}

@@ -8,6 +8,7 @@ times include waiting for a core).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from tqdm import tqdm
@@ -29,10 +30,23 @@ def parse_sizes(text: str | None) -> list[tuple[int, float]]:
     return out
 
 
-def run_benchmark(sizes: list[tuple[int, float]], repeats: int = 3, profile: str = "ch5-1",
-                  seed: int = 0, heuristic_id: int = 27, backend: Any = None,
-                  progress: bool = False) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class ScaleBenchArgs:
+    """The parameters of ``bench scale`` (its CLI options of the same names; ``sizes`` as
+    :func:`parse_sizes` returns them)."""
+
+    sizes: tuple[tuple[int, float], ...]
+    repeats: int = 3
+    profile: str = "ch5-1"
+    seed: int = 0
+    heuristic_id: int = 27
+
+
+def run_benchmark(args: ScaleBenchArgs, progress: bool = False, backend: Any = None
+                  ) -> dict[str, Any]:
     """The JSON-ready result: one row per size (in the order given) and the exponents."""
+    sizes, repeats, profile = list(args.sizes), args.repeats, args.profile
+    seed, heuristic_id = args.seed, args.heuristic_id
     from assemblyzoo.training.backends import LocalBackend
     from assemblyzoo.training.scale import SizeTask, fit_exponents, time_size
 

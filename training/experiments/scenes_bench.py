@@ -57,8 +57,9 @@ def run_benchmark(args: ScenesBenchArgs) -> dict[str, Any]:
     reach = cell_reach_map(cell)
     qposes = []
     for _ in range(n):
-        targets = [tuple(holes[rng.choice(np.flatnonzero(reach[k]))])
-                   for k in range(len(scene.robots))]
+        targets: list[tuple[float, float] | None] = [
+            (float(h[0]), float(h[1])) for h in
+            (holes[rng.choice(np.flatnonzero(reach[k]))] for k in range(len(scene.robots)))]
         qposes.append(arm_targets_qpos(scene, targets)[0])
     query = CollisionQuery(scene.model, scene.prefixes)
     collision_s = _median_seconds(lambda i: query.robot_robot_collision(qposes[i]), n)

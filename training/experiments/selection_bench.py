@@ -13,6 +13,7 @@ selector (k SPIA runs per case), reported to show what a few runs buy.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,8 +44,8 @@ def tune_forest(x: np.ndarray, y: np.ndarray, n_folds: int, seed: int,
 
     best: tuple[float, dict[str, Any]] | None = None
     for params in grid:
-        cv = cross_validate({"forest": lambda p=params: make_selector("forest", seed, **p)},
-                            x, y, n_folds, seed + 1)
+        make = functools.partial(make_selector, "forest", seed, **params)
+        cv = cross_validate({"forest": make}, x, y, n_folds, seed + 1)
         gap = cv["forest"]["closed_gap_pooled"]
         if best is None or gap > best[0]:
             best = (gap, dict(params))
@@ -52,12 +53,24 @@ def tune_forest(x: np.ndarray, y: np.ndarray, n_folds: int, seed: int,
     return best[1]
 
 
-def run_benchmark(x: np.ndarray, y: np.ndarray, profile: str, seed: int = 0, n_folds: int = 5,
-                  plot: str | None = None,
-                  forest_grid: tuple[dict[str, Any], ...] = FOREST_GRID,
+@dataclass(frozen=True, slots=True)
+class SelectionBenchArgs:
+    """The parameters of ``bench selection`` (its CLI options of the same names); the data
+    (features, efficiencies) are passed to :func:`run_benchmark` beside them."""
+
+    profile: str = "ch5-1"
+    seed: int = 0
+    folds: int = 5
+    plot: str | None = None
+    forest_grid: tuple[dict[str, Any], ...] = FOREST_GRID
+
+
+def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
                   extended: np.ndarray | None = None) -> dict[str, Any]:
     """The JSON-ready result on features ``x`` (n, 7) and efficiencies ``y`` (n, 32);
     ``extended`` (n, m) adds a ``forest_extended`` row trained on ``[x, extended]``."""
+    profile, seed, n_folds, plot = args.profile, args.seed, args.folds, args.plot
+    forest_grid = args.forest_grid
     from assemblyzoo.policies.evaluation import (
         SelectorFactory,
         cross_validate,

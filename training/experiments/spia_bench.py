@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -96,8 +97,8 @@ def makespan_decomposition(profile: str, seed: int, cases: int, heuristic_id: in
     """Mean over ``cases`` cases of the longest robot's makespan split into drilling, waits
     and tool changes (s), for the baseline and SPIA with ``heuristic_id``; ``ideal_s`` is
     eq. 5.2's t_min."""
-    from assemblyzoo.envs.wing.metrics import ideal_tool_changes
     from assemblyzoo.envs.wing.spia_case import baseline_schedule, generate_case
+    from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
     from assemblyzoo.planners.scheduling.spia import spia
     from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT
     from assemblyzoo.training.datasets.spia_dataset import case_seed
@@ -124,12 +125,12 @@ def makespan_decomposition(profile: str, seed: int, cases: int, heuristic_id: in
 
 
 def ceiling(profile: str, seed: int, cases: int, tool_layout: str = DEFAULT_TOOL_LAYOUT
-            ) -> dict[str, float]:
+            ) -> dict[str, Any]:
     """Eq. 5.3 at ``leftover_oracle.relaxed_bound``'s proven lower bound on the makespan, on
     the first ``cases`` cases: no schedule of a case scores above it."""
-    from assemblyzoo.envs.wing.metrics import ideal_tool_changes
     from assemblyzoo.envs.wing.spia_case import generate_case
     from assemblyzoo.planners.scheduling.leftover_oracle import relaxed_bound
+    from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
     eff, proven = [], 0
@@ -156,10 +157,21 @@ def fit_quality(frame: Any) -> dict[str, float]:
     return {"r2_mean": float(model.r2_.mean()), "r2_pooled": float(model.r2_pooled_)}
 
 
-def run_benchmark(profile: str, cases: int, seed: int, workers: int = 2,
-                  timing_cases: int = 50, progress: bool = False,
-                  backend: Any = None, tool_layout: str = DEFAULT_TOOL_LAYOUT,
-                  ceiling_cases: int = 200) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class SpiaBenchArgs:
+    """The parameters of ``bench spia`` (its CLI options of the same names)."""
+
+    profile: str = "ch5-1"
+    cases: int = 1000
+    seed: int = 0
+    workers: int = 2
+    timing_cases: int = 50
+    tool_layout: str = DEFAULT_TOOL_LAYOUT
+    ceiling_cases: int = 200
+
+
+def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = None
+                  ) -> dict[str, Any]:
     """The JSON-ready result. The dataset is ``backends.dataset.generate_dataset`` on
     ``backend`` (default: ``workers`` local processes; the frame is the same on any backend
     for the same seed). The timing runs in this process on the local backend and as backend
@@ -168,6 +180,9 @@ def run_benchmark(profile: str, cases: int, seed: int, workers: int = 2,
     from assemblyzoo.training.backends.dataset import generate_dataset
     from assemblyzoo.training.datasets.spia_dataset import _chunk
 
+    profile, cases, seed, workers = args.profile, args.cases, args.seed, args.workers
+    timing_cases, tool_layout, ceiling_cases = (args.timing_cases, args.tool_layout,
+                                                args.ceiling_cases)
     backend = backend or LocalBackend(workers)
     t0 = time.perf_counter()
     with tqdm(total=cases, disable=not progress, desc="spia bench") as bar:

@@ -14,10 +14,13 @@ from __future__ import annotations
 import time
 import uuid
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
+
+from assemblyzoo.seeding import child_sequences
 
 #: seed B Table 3.2 (efficiency) and Table 3.3 (computation time), and §3.4.2's text
 THESIS = {
@@ -123,9 +126,19 @@ def run_chunk(task: ChunkTask, progress: Callable[[], None] | None = None) -> di
     return out
 
 
-def run_benchmark(cases: int, coas: list[int], profile: str, seed: int,
-                  progress: bool = False, backend: Any = None,
-                  overlap_fraction: float | None = None) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class TwoStageBenchArgs:
+    """The parameters of ``bench two-stage`` (its CLI options of the same names)."""
+
+    cases: int = 100
+    coas: tuple[int, ...] = (1, 2, 3, 4, 5)
+    profile: str = "ch4-1"
+    seed: int = 0
+    overlap_fraction: float | None = None
+
+
+def run_benchmark(args: TwoStageBenchArgs, progress: bool = False, backend: Any = None
+                  ) -> dict[str, Any]:
     """Run the benchmark and return its JSON-ready result.
 
     ``overlap_fraction`` sets ``PlanParams.overlap_fraction`` (None: its default), the share
@@ -137,6 +150,8 @@ def run_benchmark(cases: int, coas: list[int], profile: str, seed: int,
     violations never depend on the backend; ``ms_*`` time single cases in whichever process
     runs them, ``plan_ms`` is the COA's plan time in the process that ran its first chunk.
     """
+    cases, coas, profile, seed = args.cases, list(args.coas), args.profile, args.seed
+    overlap_fraction = args.overlap_fraction
     from assemblyzoo.envs.wing.failures import sample_failures
     from assemblyzoo.envs.wing.geometry import wing_cell
     from assemblyzoo.envs.wing.schedule import METHODS
@@ -147,7 +162,7 @@ def run_benchmark(cases: int, coas: list[int], profile: str, seed: int,
     in_process = backend is None or (backend.name == "local" and backend.workers == 1)
     chunk = cases if in_process else min(CHUNK, -(-cases // max(1, backend.workers)))
     token = uuid.uuid4().hex
-    seqs = np.random.SeedSequence(seed).spawn(max(coas))
+    seqs = child_sequences(seed, max(coas))
     tasks: list[ChunkTask] = []
     for coa in coas:
         n_robots = wing_cell(coa).n_robots

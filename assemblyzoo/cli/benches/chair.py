@@ -7,10 +7,10 @@ import argparse
 
 from assemblyzoo.cli.common import (
     add_json_option,
+    finish,
     positive_float,
     positive_int,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.training.experiments import chair_bench as lib
 
@@ -40,7 +40,4 @@ def run(args: argparse.Namespace) -> int:
         method=args.method, sampling_seed=args.sampling_seed, no_cache=args.no_cache,
         plot=args.plot, repeats=args.repeats)
     result = lib.run_benchmark(params, progress_enabled(args))
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    return finish(args, result, lib.format_table)

@@ -7,12 +7,12 @@ import argparse
 
 from assemblyzoo.cli.common import (
     add_json_option,
+    finish,
     fraction,
     non_negative_int,
     positive_int,
     profile_sets,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.training.experiments import mobility_bench as lib
 
@@ -40,10 +40,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     profiles = args.profiles if isinstance(args.profiles, list) else profile_sets(args.profiles)
     coas = [1, 2, 3, 4, 5] if args.all_coas else [1]
-    result = lib.run_benchmark(profiles, args.cases, args.seed, coas, args.bottom,
-                               args.increments, args.events, progress_enabled(args), args.plots,
-                               args.reach_map)
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    params = lib.MobilityBenchArgs(
+        profiles=tuple(profiles), cases=args.cases, seed=args.seed, coas=tuple(coas),
+        bottom=args.bottom, increments=args.increments, events=args.events, plots=args.plots,
+        reach_map=args.reach_map)
+    result = lib.run_benchmark(params, progress_enabled(args))
+    return finish(args, result, lib.format_table)

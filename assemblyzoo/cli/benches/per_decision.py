@@ -7,11 +7,11 @@ import argparse
 
 from assemblyzoo.cli.common import (
     add_json_option,
+    finish,
     non_negative_int,
     positive_float,
     positive_int,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.training.experiments import per_decision_bench as lib
 
@@ -38,11 +38,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
-                             args.dagger_iterations, args.optimum_cases, args.optimum_limit,
-                             rl_steps=args.rl_steps)
+                                 args.dagger_iterations, args.optimum_cases,
+                                 args.optimum_limit, rl_steps=args.rl_steps)
     result = lib.run_benchmark(params, progress_enabled(args))
     result.pop("_example")
-    write_json(result, args.json)  # first: a printing problem never loses the result
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    return 0
+    return finish(args, result, lib.format_table)

@@ -8,12 +8,12 @@ import argparse
 from assemblyzoo.cli.common import (
     add_address_option,
     add_json_option,
+    finish,
     int_in,
-    open_backend,
+    on_backend,
     positive_int,
     profile_set,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.training.experiments import scale_bench as lib
 
@@ -52,13 +52,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     sizes = args.sizes if isinstance(args.sizes, list) else lib.parse_sizes(args.sizes)
-    backend = open_backend(args, args.workers)
-    try:
-        result = lib.run_benchmark(sizes, args.repeats, args.profile, args.seed, args.heuristic,
-                                   backend, progress_enabled(args))
-    finally:
-        backend.close()
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    params = lib.ScaleBenchArgs(sizes=tuple(sizes), repeats=args.repeats,
+                                profile=args.profile, seed=args.seed,
+                                heuristic_id=args.heuristic)
+    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
+        params, progress_enabled(args), backend))
+    return finish(args, result, lib.format_table)

@@ -7,18 +7,19 @@ import argparse
 
 from assemblyzoo.cli.common import (
     add_json_option,
+    finish,
     non_negative_float,
     positive_float,
     positive_int,
     progress_enabled,
-    write_json,
 )
+from assemblyzoo.errors import CheckFailed
 from assemblyzoo.training.experiments import scaling_bench as lib
 
 
 def _problems(text: str) -> list[str]:
     """``--problems``: comma-separated task names, each checked (argparse type)."""
-    from assemblyzoo.envs.chair.geometry import task_by_name
+    from assemblyzoo.envs.chair.tasks import task_by_name
 
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
@@ -46,6 +47,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--budget", type=positive_int, default=10**9,
                         help="work budget per run")
     parser.add_argument("--no-cache", action="store_true", help="recompute the tables")
+    parser.add_argument("--family", action="store_true",
+                        help="the clutter difficulty family (envs/chair/difficulty.py, proven "
+                             "optima) instead of --problems; the naive CSP under --time-limit")
     add_json_option(parser)
 
 
@@ -54,9 +58,10 @@ def run(args: argparse.Namespace) -> int:
     params = lib.ScalingBenchArgs(
         problems=tuple(names), runs=args.runs, seed=args.seed, time_limit=args.time_limit,
         naive_limit=args.naive_limit, cpsat_limit=args.cpsat_limit, budget=args.budget,
-        no_cache=args.no_cache)
+        no_cache=args.no_cache, family=args.family)
     result = lib.run_benchmark(params, progress_enabled(args))
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    status = finish(args, result, lib.format_table)
+    if result["below_optimum"]:  # the bench's own check: no planner beats a proven optimum
+        raise CheckFailed(f"{result['below_optimum']} Alg. 1 reports have fewer regrasps than "
+                          "a proven optimum (a planner or checker bug)")
+    return status

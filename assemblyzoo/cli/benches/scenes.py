@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from assemblyzoo.cli.common import add_json_option, int_in, positive_int, write_json
+from assemblyzoo.cli.common import add_json_option, finish, int_in, positive_int
 from assemblyzoo.training.experiments import scenes_bench as lib
 
 
@@ -22,7 +22,4 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     result = lib.run_benchmark(lib.ScenesBenchArgs(repeats=args.repeats, seed=args.seed,
                                                    coa=args.coa, render=not args.no_render))
-    write_json(result, args.json)
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    return 0
+    return finish(args, result, lib.format_table)

@@ -11,10 +11,10 @@ import numpy as np
 from assemblyzoo.cli.common import (
     add_json_option,
     existing_file,
+    finish,
     int_at_least,
     positive_int,
     profile_set,
-    write_json,
 )
 from assemblyzoo.training.experiments import selection_bench as lib
 
@@ -64,12 +64,11 @@ def run(args: argparse.Namespace) -> int:
     plot = args.plot or f"runs/selection_{profile.replace(',', '+')}_s{args.seed}.png"
     extended = None
     if args.extended:
-        from assemblyzoo.policies.case_features import extended_features_for_frame
+        from assemblyzoo.training.datasets.spia_dataset import extended_features_for_frame
 
         extended = extended_features_for_frame(frame)
-    result = lib.run_benchmark(x, y, profile, args.seed, args.folds, plot, extended=extended)
+    params = lib.SelectionBenchArgs(profile=profile, seed=args.seed, folds=args.folds,
+                                    plot=plot)
+    result = lib.run_benchmark(x, y, params, extended=extended)
     result["source"] = source
-    if not args.quiet and args.json != "-":
-        print(lib.format_tables(result))
-    write_json(result, args.json)
-    return 0
+    return finish(args, result, lib.format_tables)

@@ -8,11 +8,11 @@ import argparse
 from assemblyzoo.cli.common import (
     add_address_option,
     add_json_option,
+    finish,
     non_negative_int,
-    open_backend,
+    on_backend,
     positive_int,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
 from assemblyzoo.training.experiments import spia_bench as lib
@@ -38,14 +38,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    backend = open_backend(args, args.workers)
-    try:
-        result = lib.run_benchmark(args.profile, args.cases, args.seed, args.workers,
-                                   args.timing_cases, progress_enabled(args), backend,
-                                   args.tool_layout, args.ceiling_cases)
-    finally:
-        backend.close()
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    params = lib.SpiaBenchArgs(
+        profile=args.profile, cases=args.cases, seed=args.seed, workers=args.workers,
+        timing_cases=args.timing_cases, tool_layout=args.tool_layout,
+        ceiling_cases=args.ceiling_cases)
+    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
+        params, progress_enabled(args), backend))
+    return finish(args, result, lib.format_table)

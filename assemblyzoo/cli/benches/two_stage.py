@@ -8,13 +8,13 @@ import argparse
 from assemblyzoo.cli.common import (
     add_address_option,
     add_json_option,
+    finish,
     fraction,
     int_list_in,
-    open_backend,
+    on_backend,
     positive_int,
     profile_set,
     progress_enabled,
-    write_json,
 )
 from assemblyzoo.training.experiments import two_stage_bench as lib
 
@@ -44,13 +44,9 @@ def run(args: argparse.Namespace) -> int:
     coas = args.coas if isinstance(args.coas, list) else int_list_in(1, 5)(args.coas)
     workers = args.workers if args.workers is not None else (1 if args.backend == "local"
                                                              else None)
-    backend = open_backend(args, workers)
-    try:
-        result = lib.run_benchmark(args.cases, coas, args.profile, args.seed,
-                                   progress_enabled(args), backend, args.overlap_fraction)
-    finally:
-        backend.close()
-    if not args.quiet and args.json != "-":
-        print(lib.format_table(result))
-    write_json(result, args.json)
-    return 0
+    params = lib.TwoStageBenchArgs(cases=args.cases, coas=tuple(coas),
+                                   profile=args.profile, seed=args.seed,
+                                   overlap_fraction=args.overlap_fraction)
+    result = on_backend(args, workers, lambda backend: lib.run_benchmark(
+        params, progress_enabled(args), backend))
+    return finish(args, result, lib.format_table)

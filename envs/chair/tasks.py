@@ -1,11 +1,11 @@
-"""Chair cell and block-structure tasks of seed A as plain data (seed A §II, §V-A, §V-B).
+"""The task builders of seed A (Dogar et al., ICRA 2015) §V: the chair and Stairs/Grid.
 
-An assembly operation is o = (A_in, a_out, p) (seed A §II): input assemblies, the output
-assembly and the world poses of its parts during the operation. A simple part is an assembly
-of one part; grasping it at its initial pose is an operation too. Every part is a thin square
-or rectangular plate (``PLATE_THICKNESS`` fits the youBot's 23 mm gripper stroke) and every
-grasp pinches a plate edge (seed A Fig. 3). Lengths in m, angles in rad; a ``Pose`` is a world
-position and a (w, x, y, z) quaternion; a plate's local x, y span it, local z is its normal.
+:func:`chair_task` is the chair cell of seed A §V-A (Fig. 4a, obstacles of Fig. 6a);
+:func:`stairs_task` and :func:`grid_task` are the Stairs-N (Fig. 8) and Grid-NxN (Fig. 7)
+block structures of §V-B; :func:`part_grasps` are the edge pinches of Fig. 3. The types they
+build are in :mod:`~assemblyzoo.envs.chair.types`, the rotations in
+:mod:`~assemblyzoo.envs.chair.transforms`; both are re-exported here (``__all__``), so that
+``from assemblyzoo.envs.chair import tasks as cg`` gives the whole chair-cell vocabulary.
 
 DECISIONS (seed A shows the chair, its obstacles and the block structures only in figures):
 
@@ -46,12 +46,29 @@ DECISIONS (seed A shows the chair, its obstacles and the block structures only i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-PLATE_THICKNESS = 0.012  # m, below the 23 mm stroke of the youBot gripper
+from assemblyzoo.envs.chair.transforms import compose, mat_to_quat, plate_pose, quat_to_mat
+from assemblyzoo.envs.chair.types import (
+    PLATE_THICKNESS,
+    AssemblyTask,
+    Box,
+    Operation,
+    Part,
+    Pose,
+)
+
+__all__ = [
+    "BLOCK_PITCH", "BLOCK_RACK_HALF_WIDTH", "BLOCK_RACK_HEIGHT", "BLOCK_ROWS_ORIGIN",
+    "BLOCK_SIZE", "BLOCKS_PER_ROW", "CHAIR_PARTS", "GRASP_DEPTH", "GRID_CORNER_GAP",
+    "GRID_FLOOR_SHIFT", "GRID_HEIGHT", "GRID_ROW_GAP", "PLATE_THICKNESS", "POST_GAP",
+    "POST_HALF", "POST_HEIGHT", "RACK_HALF_HEIGHT", "RAIL_LENGTH", "ROW_SPACING",
+    "AssemblyTask", "Box", "Operation", "Part", "Pose",
+    "chair_layout", "chair_task", "compose", "grid_task", "mat_to_quat", "part_grasps",
+    "plate_pose", "quat_to_mat", "stairs_task", "task_by_name",
+]
+
 BLOCK_SIZE = 0.12  # m, the square blocks of Stairs and Grid
 GRASP_DEPTH = 0.015  # m, tcp (finger-pad centre) inside the plate edge
 GRID_HEIGHT = 0.15  # m, floor-tile height: above the youBot base top (0.134 m)
@@ -69,131 +86,6 @@ RACK_HALF_HEIGHT = 0.02  # m
 POST_HALF = 0.02  # m, half side of the posts beside side_right in its rack
 POST_GAP = 0.004  # m, between a post and the plate end
 POST_HEIGHT = 0.30  # m
-
-
-@dataclass(frozen=True, slots=True)
-class Pose:
-    """A world pose: position (m) and unit quaternion (w, x, y, z)."""
-
-    pos: tuple[float, float, float]
-    quat: tuple[float, float, float, float]
-
-    def matrix(self) -> NDArray[np.float64]:
-        """4 x 4 homogeneous transform."""
-        t = np.eye(4)
-        t[:3, :3] = quat_to_mat(np.array(self.quat))
-        t[:3, 3] = self.pos
-        return t
-
-
-@dataclass(frozen=True, slots=True)
-class Part:
-    """A plate of ``length`` (local x) x ``width`` (local y) x ``thickness`` (local z), m."""
-
-    name: str
-    length: float
-    width: float
-    thickness: float = PLATE_THICKNESS
-
-
-@dataclass(frozen=True, slots=True)
-class Box:
-    """A static box (rack or obstacle): centre (m), half extents (m), yaw (rad)."""
-
-    name: str
-    pos: tuple[float, float, float]
-    half: tuple[float, float, float]
-    yaw: float = 0.0
-
-
-@dataclass(frozen=True, slots=True)
-class Operation:
-    """o = (A_in, a_out, p) of seed A §II; ``part_poses[i]`` is the pose of ``parts[i]``."""
-
-    name: str
-    inputs: tuple[str, ...]  # input assemblies: part names or earlier operations' outputs
-    output: str
-    parts: tuple[str, ...]  # the parts of the output assembly
-    part_poses: tuple[Pose, ...]
-
-    @property
-    def n_robots(self) -> int:
-        """One robot grasps each input assembly."""
-        return len(self.inputs)
-
-    def pose_of(self, part: str) -> Pose:
-        return self.part_poses[self.parts.index(part)]
-
-
-@dataclass(frozen=True, slots=True)
-class AssemblyTask:
-    """A cell and its operation sequence: parts, operations (grasps first), racks, obstacles."""
-
-    name: str
-    parts: tuple[Part, ...]
-    operations: tuple[Operation, ...]
-    racks: tuple[Box, ...]
-    obstacles: tuple[Box, ...]
-    robot_homes: tuple[tuple[float, float, float], ...]  # (x, y, yaw) per robot
-
-    def part(self, name: str) -> Part:
-        return next(p for p in self.parts if p.name == name)
-
-    def initial_pose(self, part: str) -> Pose:
-        """The pose of ``part`` in its single-part (grasp) operation."""
-        return next(o.part_poses[0] for o in self.operations if o.inputs == (part,))
-
-    def assembly_operations(self) -> tuple[Operation, ...]:
-        return tuple(o for o in self.operations if len(o.parts) > 1)
-
-    def transfers(self) -> tuple[tuple[str, str, str], ...]:
-        """(from op, to op, assembly) for every sequential pair o, o' (seed A §II-A)."""
-        out = []
-        for later in self.operations:
-            for a in later.inputs:
-                for earlier in self.operations:
-                    if earlier.output == a and earlier is not later:
-                        out.append((earlier.name, later.name, a))
-        return tuple(out)
-
-
-def quat_to_mat(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def mat_to_quat(r: NDArray[np.float64]) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) with w >= 0 of rotation matrix ``r``."""
-    m = np.asarray(r, dtype=np.float64)
-    k = np.array([
-        [m[0, 0] - m[1, 1] - m[2, 2], m[1, 0] + m[0, 1], m[2, 0] + m[0, 2], m[2, 1] - m[1, 2]],
-        [m[1, 0] + m[0, 1], m[1, 1] - m[0, 0] - m[2, 2], m[2, 1] + m[1, 2], m[0, 2] - m[2, 0]],
-        [m[2, 0] + m[0, 2], m[2, 1] + m[1, 2], m[2, 2] - m[0, 0] - m[1, 1], m[1, 0] - m[0, 1]],
-        [m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1], m[0, 0] + m[1, 1] + m[2, 2]],
-    ]) / 3.0
-    vals, vecs = np.linalg.eigh(k)
-    x, y, z, w = vecs[:, np.argmax(vals)]
-    q = np.array([w, x, y, z]) * (1.0 if w >= 0 else -1.0)
-    return tuple(float(v) for v in q)  # type: ignore[return-value]
-
-
-def plate_pose(centre: ArrayLike, x_axis: ArrayLike, y_axis: ArrayLike) -> Pose:
-    """Pose of a plate centred at ``centre`` whose local x, y point along the given axes."""
-    x = np.asarray(x_axis, dtype=float)
-    y = np.asarray(y_axis, dtype=float)
-    x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
-    r = np.column_stack([x, y, np.cross(x, y)])
-    return Pose(tuple(float(v) for v in np.asarray(centre, dtype=float)), mat_to_quat(r))  # type: ignore[arg-type]
-
-
-def compose(frame: Pose, local: Pose) -> Pose:
-    """The world pose of ``local`` expressed in ``frame``."""
-    t = frame.matrix() @ local.matrix()
-    return Pose(tuple(float(v) for v in t[:3, 3]), mat_to_quat(t[:3, :3]))  # type: ignore[arg-type]
 
 
 def part_grasps(part: Part, per_edge: int = 3, margin: float = 0.03) -> NDArray[np.float64]:

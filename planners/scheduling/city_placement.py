@@ -19,13 +19,19 @@ from assemblyzoo.planners.scheduling.separation import pair_min_separation
 
 
 class CitySchedule(Protocol):
-    """What placement needs of a market: city arrays and each robot's start time."""
+    """What placement needs of a market: city arrays and each robot's start time (read-only,
+    so a frozen ``Market`` satisfies it)."""
 
-    service_time: NDArray[np.float64]
-    x: NDArray[np.float64]
-    y: NDArray[np.float64]
-    radius: NDArray[np.float64]
-    t0: NDArray[np.float64]
+    @property
+    def service_time(self) -> NDArray[np.float64]: ...
+    @property
+    def x(self) -> NDArray[np.float64]: ...
+    @property
+    def y(self) -> NDArray[np.float64]: ...
+    @property
+    def radius(self) -> NDArray[np.float64]: ...
+    @property
+    def t0(self) -> NDArray[np.float64]: ...
 
 
 @numba.njit(cache=True, nogil=True)
