@@ -122,3 +122,39 @@ def test_env_rgb_array__frames_are_640x480_and_repeatable(name):
     env.close()
     assert a.shape == (480, 640, 3) and a.dtype == np.uint8
     assert _close(a, b) and a.std() > 1.0
+
+
+def test_frame_targets__equal_the_per_frame_reader_and_ik():
+    """``verify wing``'s frames (issue 17): targets by searchsorted and one batched IK per
+    robot give every frame the qpos of ``targets_at`` + ``arm_targets_qpos``, bit for bit."""
+    from tests.test_verify import SAFE, synthetic_schedule
+
+    from assemblyzoo.envs.wing.monitor import FrameTargets, check_times, explicit_schedule
+    from assemblyzoo.envs.wing.viewer import scene_for_schedule, targets_at
+
+    plans = {k: v + [(x + 0.5, y) for x, y in v] for k, v in SAFE.items()}
+    doc, _ = explicit_schedule(synthetic_schedule(plans, repair={"r_t1": 2}))
+    scene = scene_for_schedule(doc)
+    times = np.concatenate([check_times(doc, 0), [-1.0, 1e6]])  # before and after the end
+    frames = FrameTargets(doc, scene, times, 0.005)
+    for i, t in enumerate(times):
+        q_ref, ok_ref = arm_targets_qpos(scene, targets_at(doc, scene.robots, float(t)), 0.005)
+        q, ok = frames.qpos(i)
+        assert np.array_equal(q, q_ref) and np.array_equal(ok, ok_ref)
+
+
+def test_drill_ik__a_batch_solves_each_row_as_a_single_call_does():
+    from assemblyzoo.envs.wing import kinematics as kin
+    from assemblyzoo.envs.wing.geometry import wing_cell
+    from assemblyzoo.envs.wing.scene import feet_to_world
+
+    scene, cell = build_wing_scene(1), wing_cell(1)
+    idx = np.random.default_rng(0).choice(cell.n_holes, 120)
+    holes = feet_to_world(cell.x[idx], cell.y[idx])
+    for k in range(4):
+        args = (scene.base_pos[k].copy(), float(scene.base_yaw[k]), 0.005)
+        batch, ok = kin.drill_ik(holes, *args)
+        assert ok.any() and not ok.all()
+        for j in range(len(idx)):
+            one, ok1 = kin.drill_ik(holes[j:j + 1], *args)
+            assert ok1[0] == ok[j] and (not ok[j] or np.array_equal(one[0], batch[j]))

@@ -168,13 +168,90 @@ class ArmDistance:
         return best
 
 
+class FrameTargets:
+    """Every frame's arm poses, computed up front: each robot's target at each frame time (the
+    interval holding it, by ``searchsorted`` over the robot's sorted intervals: what
+    ``viewer.targets_at`` finds interval by interval), and one IK per distinct target and
+    robot (``scene.arm_targets_qpos`` solves the same target again at every frame). A
+    timeline whose intervals are not sorted and disjoint is read by ``targets_at`` itself."""
+
+    def __init__(self, doc: Mapping[str, Any], scene: Any, times: NDArray[np.float64],
+                 standoff: float) -> None:
+        from assemblyzoo.envs.wing import kinematics as kin
+        from assemblyzoo.envs.wing.scene import PARK_Q, arm_targets_qpos, feet_to_world
+        from assemblyzoo.envs.wing.viewer import targets_at
+
+        self.home = scene.model.key("home").qpos.copy()
+        self.slots = [scene.arm_qpos_indices(k) for k in range(len(scene.robots))]
+        by_name = {str(r["name"]): r["timeline"] for r in doc["robots"]}
+        targets = [self._targets(by_name.get(name), times) for name in scene.robots]
+        if any(t is None for t in targets):  # unsorted / overlapping / missing: the reader
+            rows = [targets_at(doc, scene.robots, float(t)) for t in times]
+            targets = [[row[k] for row in rows] for k in range(len(scene.robots))]
+        self.q: list[list[NDArray[np.float64]]] = []
+        self.ok: list[list[bool]] = []
+        for k, per_frame in enumerate(targets):
+            # one batched IK over the robot's distinct targets (row by row it gives the same
+            # solutions to the bit: tests/test_render_speed_equivalence.py)
+            distinct = sorted({t for t in per_frame if t is not None})
+            row = {t: j for j, t in enumerate(distinct)}
+            if distinct:
+                xy = np.array(distinct, dtype=np.float64)
+                sol, ok = kin.drill_ik(feet_to_world(xy[:, 0], xy[:, 1]),
+                                       scene.base_pos[k].copy(), float(scene.base_yaw[k]),
+                                       standoff)
+            qs, oks = [], []
+            for target in per_frame:
+                if target is None:
+                    qs.append(PARK_Q)
+                    oks.append(True)
+                else:
+                    j = row[target]
+                    qs.append(sol[j] if ok[j] else PARK_Q)
+                    oks.append(bool(ok[j]))
+            self.q.append(qs)
+            self.ok.append(oks)
+        if getattr(scene, "rails", False):  # a rail moves the base with the qpos: per frame
+            self._rails = (scene, targets, standoff, arm_targets_qpos)
+        else:
+            self._rails = None
+
+    @staticmethod
+    def _targets(timeline: Any, times: NDArray[np.float64]
+                 ) -> list[tuple[float, float] | None] | None:
+        if timeline is None:
+            return None
+        start = np.array([float(iv["start"]) for iv in timeline])
+        end = np.array([float(iv["end"]) for iv in timeline])
+        if len(start) and (np.any(np.diff(start) < 0) or np.any(end[:-1] > start[1:])):
+            return None
+        idx = np.searchsorted(start, times, side="right") - 1
+        out: list[tuple[float, float] | None] = []
+        for t, i in zip(times, idx, strict=True):
+            iv = timeline[i] if i >= 0 and t < end[i] else None
+            if iv is None or iv.get("x") is None or iv.get("y") is None:
+                out.append(None)
+            else:
+                out.append((float(iv["x"]), float(iv["y"])))
+        return out
+
+    def qpos(self, i: int) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """(full-model qpos, reached per robot) of frame ``i`` (``arm_targets_qpos``'s)."""
+        if self._rails is not None:
+            scene, targets, standoff, arm_targets_qpos = self._rails
+            return arm_targets_qpos(scene, [t[i] for t in targets], standoff)
+        out = self.home.copy()
+        for k, slot in enumerate(self.slots):
+            out[slot] = self.q[k][i]
+        return out, np.array([ok[i] for ok in self.ok], dtype=bool)
+
+
 def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
                      standoff: float = 0.005, progress: bool = False) -> dict[str, Any]:
     """Check ``schedule`` in 2D and replay it in 3D (see the module docstring); the
     JSON-ready keys of ``assemblyzoo verify wing``."""
     from assemblyzoo.envs.collision import CollisionQuery
-    from assemblyzoo.envs.wing.scene import arm_targets_qpos
-    from assemblyzoo.envs.wing.viewer import scene_for_schedule, targets_at
+    from assemblyzoo.envs.wing.viewer import scene_for_schedule
 
     doc, sep = explicit_schedule(schedule)
     scene = scene_for_schedule(doc)
@@ -189,9 +266,9 @@ def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
         from tqdm import tqdm
 
         iterator = tqdm(times, desc="verify", unit="frame")
-    for t in iterator:
-        targets = targets_at(doc, scene.robots, float(t))
-        qpos, reached = arm_targets_qpos(scene, targets, standoff)
+    frames = FrameTargets(doc, scene, times, standoff)
+    for i, t in enumerate(iterator):
+        qpos, reached = frames.qpos(i)
         unreachable += [{"time": float(t), "robot": scene.robots[k]}
                         for k in np.flatnonzero(~reached)]
         for c in query.contacts(qpos):
