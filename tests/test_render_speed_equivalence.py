@@ -127,10 +127,9 @@ def test_env_rgb_array__frames_are_640x480_and_repeatable(name):
 def test_frame_targets__equal_the_per_frame_reader_and_ik():
     """``verify wing``'s frames (issue 17): targets by searchsorted and one batched IK per
     robot give every frame the qpos of ``targets_at`` + ``arm_targets_qpos``, bit for bit."""
-    from tests.test_verify import SAFE, synthetic_schedule
-
     from assemblyzoo.envs.wing.monitor import FrameTargets, check_times, explicit_schedule
     from assemblyzoo.envs.wing.viewer import scene_for_schedule, targets_at
+    from tests.test_verify import SAFE, synthetic_schedule
 
     plans = {k: v + [(x + 0.5, y) for x, y in v] for k, v in SAFE.items()}
     doc, _ = explicit_schedule(synthetic_schedule(plans, repair={"r_t1": 2}))

@@ -184,8 +184,9 @@ class FrameTargets:
         self.home = scene.model.key("home").qpos.copy()
         self.slots = [scene.arm_qpos_indices(k) for k in range(len(scene.robots))]
         by_name = {str(r["name"]): r["timeline"] for r in doc["robots"]}
-        targets = [self._targets(by_name.get(name), times) for name in scene.robots]
-        if any(t is None for t in targets):  # unsorted / overlapping / missing: the reader
+        fast = [self._targets(by_name.get(name), times) for name in scene.robots]
+        targets: list[list[tuple[float, float] | None]] = [t for t in fast if t is not None]
+        if len(targets) < len(fast):  # unsorted / overlapping / missing: the reader's way
             rows = [targets_at(doc, scene.robots, float(t)) for t in times]
             targets = [[row[k] for row in rows] for k in range(len(scene.robots))]
         self.q: list[list[NDArray[np.float64]]] = []
@@ -211,10 +212,9 @@ class FrameTargets:
                     oks.append(bool(ok[j]))
             self.q.append(qs)
             self.ok.append(oks)
+        self._rails: tuple[Any, ...] | None = None
         if getattr(scene, "rails", False):  # a rail moves the base with the qpos: per frame
             self._rails = (scene, targets, standoff, arm_targets_qpos)
-        else:
-            self._rails = None
 
     @staticmethod
     def _targets(timeline: Any, times: NDArray[np.float64]
