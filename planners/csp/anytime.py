@@ -239,7 +239,17 @@ class AnytimeRegrasp:
         """Prioritised choices whose neighbourhood still grows at their next h, in order."""
         if self.end:
             return []
-        return [c for c in self.prioritised if self.tries[c] < self.levels[c]]
+        return [c for c in self.prioritised if self.tries[c] < self._level(c)]
+
+    def _level(self, choice: TransferChoice) -> int:
+        """``levels[choice]``, computed when first needed (Alg. 1 itself needs few of them)."""
+        if choice not in self.levels:
+            assert self.plan is not None
+            self.levels[choice] = level_count(self.csp, self.plan, self.combo(choice),
+                                              method=self.method,
+                                              step_doublings=self.step_doublings,
+                                              index=self.index)
+        return self.levels[choice]
 
     def next_choice(self) -> TransferChoice | None:
         """Alg. 1's own choice (lines 7-8): lowest tries, then prioritised order; None if none.
@@ -247,15 +257,17 @@ class AnytimeRegrasp:
         Alg. 1's "for h: for combination" with the combinations that no longer grow at h
         skipped (:func:`impose_transfers` returns at once for them, no work, no draws).
         """
-        offered = self.available()
-        if not offered:
+        if self.end:
             return None
-        low = min(self.tries[c] for c in offered)
-        return next(c for c in offered if self.tries[c] == low)
+        for h in sorted(set(self.tries.values())):
+            for c in self.prioritised:
+                if self.tries[c] == h and self._level(c) > h:
+                    return c
+        return None
 
     def impose(self, choice: TransferChoice) -> ImposeResult:
         """Line 9 for S + ``choice`` at h = tries[choice] (one local search, one h)."""
-        if choice not in self.available():
+        if self.end or choice not in self.tries or self.tries[choice] >= self._level(choice):
             raise ValueError(f"{choice} is not available: kept already, not a transfer "
                              f"constraint, or no larger neighbourhood to try (end {self.end!r})")
         h = self.tries[choice]
@@ -328,16 +340,14 @@ class AnytimeRegrasp:
         self.prioritised = tuple(extra[i] for i in self.rng.permutation(len(extra)))
         self.order = [int(e) for e in self.rng.permutation(len(csp.transfers))]
         self.tries = dict.fromkeys(self.prioritised, 0)
-        self.levels = {c: level_count(csp, plan, self.combo(c), method=self.method,
-                                      step_doublings=self.step_doublings, index=self.index)
-                       for c in self.prioritised}
+        self.levels = {}  # filled by _level when needed
         self._check_end()
 
     def _check_end(self) -> None:
         self.end = ""
         if self.total.work >= self.budget:
             self.end = "budget"
-        elif not self.available():
+        elif self.next_choice() is None:
             self.end = "exhausted"
 
 
