@@ -357,7 +357,7 @@ def _digest(path: Path) -> str | None:
 
 @pytest.mark.parametrize("bad", CASES)
 def test_cli__bad_input_is_one_line_and_an_exit_code(bad: Bad, tmp_path: Path, capsys,
-                                                     monkeypatch) -> None:
+                                                     monkeypatch, request) -> None:
     monkeypatch.setenv("ASSEMBLYZOO_CACHE", str(tmp_path / "cache"))
     if bad.setup is not None:
         bad.setup(tmp_path, monkeypatch)
@@ -379,7 +379,7 @@ def test_cli__bad_input_is_one_line_and_an_exit_code(bad: Bad, tmp_path: Path, c
     log = os.environ.get("ASSEMBLYZOO_CONTRACT_LOG")  # the issue note's table of bad inputs
     if log:
         with open(log, "a") as f:
-            f.write(json.dumps({"argv": bad.argv, "code": code,
+            f.write(json.dumps({"id": request.node.callspec.id, "argv": bad.argv, "code": code,
                                 "message": [ln.replace(str(tmp_path), "{tmp}")
                                             for ln in lines]}) + "\n")
 
