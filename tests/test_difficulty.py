@@ -64,3 +64,14 @@ def test_alg1__never_reports_fewer_regrasps_than_the_proven_optimum(name, method
         assert r.regrasps == regrasp_count(csp, r.assignment) >= inst.optimum
         last = r
     assert last is not None
+
+
+@pytest.mark.parametrize("name", ["stairs-4@0.00", "chair@0.80"])
+def test_naive_csp__finds_the_proven_optimum_where_it_finishes(name):
+    """The naive CSP of seed A §IV is complete: where it ends, it ends at the optimum (the
+    two family instances it solves within `bench scaling --family`'s 10 s cap)."""
+    from assemblyzoo.planners.csp.naive import naive_csp
+
+    inst = family_instance(name)
+    res = naive_csp(clutter_problem(inst.base, inst.level, inst.seed).csp)
+    assert res.status == "optimal" and res.regrasps == inst.optimum
