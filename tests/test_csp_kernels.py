@@ -140,7 +140,8 @@ def _run_steps(seed):
 @given(st.integers(0, 2**32 - 1))
 @settings(max_examples=150, deadline=None)
 def test_min_conflicts_steps__kernel_equals_reference(seed):
-    _run_steps(seed)
+    seen, _ = _run_steps(seed)  # asserts kernel == reference on every call of the episode
+    assert seen and set(seen) <= {SOLVED, BUDGET, UNSAT, NEED_DRAWS}
 
 
 def test_min_conflicts_steps__the_comparison_covers_every_status_and_chains():

@@ -94,7 +94,15 @@ def test_pettingzoo_max_cycles_test__passes_with_default_arguments(module):
     """Every agent steps once per cycle (envs/turn_based.py): PettingZoo's own utility holds.
     It samples unseeded cases and actions, so it runs a few times."""
     for _ in range(3):
-        max_cycles_test(_pz(module))
+        max_cycles_test(_pz(module))  # raises AssertionError where a count is off
+    e = _pz(module).env(max_cycles=4)  # the count it checks, on a seeded episode
+    e.reset(seed=0)
+    turns = dict.fromkeys(e.possible_agents, 0)
+    for agent in e.agent_iter():
+        turns[agent] += 1
+        _, _, term, trunc, _ = e.last()
+        e.step(None if term or trunc else int(np.flatnonzero(e.observe(agent)["action_mask"])[0]))
+    assert set(turns.values()) == {5}  # 4 cycles, then each agent's final step(None)
 
 
 @pytest.mark.parametrize("module", PZ_MODULES)
