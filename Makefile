@@ -1,11 +1,12 @@
 # make run  : create .venv if missing, install, run the main job on its embedded default
-# make test : create .venv if missing, install, run mypy, ruff and the whole test suite
+# make test : create .venv if missing, install, run mypy, ruff and the whole test suite on
+#             every core (pytest-xdist; mypy's cache stays in build/mypy between runs)
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck install clean sysdeps
+.PHONY: run test lint typecheck install clean clean-runs sysdeps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,7 +20,10 @@ sysdeps:
 
 $(STAMP): $(BIN)/python pyproject.toml setup.py constraints.txt | sysdeps
 	$(BIN)/python -m pip install --quiet --upgrade "pip==26.3"
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,distributed,dev]"
+	@# setuptools tells every editable install, as a warning, that a folder named like the
+	@# package may shadow it (ours is the package): that one informational message is dropped
+	PYTHONWARNINGS="ignore:Editable installation" \
+	  $(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,distributed,dev]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -30,17 +34,25 @@ run: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# mypy sees the installed layout (DESIGN §1: envs/ is assemblyzoo.envs, ...) through a tree of
-# links under build/mypy, since it cannot follow the editable install's import hook.
+# mypy sees the installed layout (docs/architecture.md: envs/ is assemblyzoo.envs, ...) through a
+# tree of links under build/mypy, since it cannot follow the editable install's import hook; its
+# cache (build/mypy/.mypy_cache) is kept, so only changed modules are checked again.
 typecheck: $(STAMP)
 	@rm -rf build/mypy/assemblyzoo && mkdir -p build/mypy/assemblyzoo
 	@for f in assemblyzoo/*; do ln -s ../../../$$f build/mypy/assemblyzoo/; done
 	@for d in envs planners policies training assets; do ln -s ../../../$$d build/mypy/assemblyzoo/$$d; done
 	cd build/mypy && ../../$(BIN)/mypy --config-file ../../pyproject.toml -p assemblyzoo
 
+# -n auto: one pytest worker per core; tests marked slow run too (pytest -m "not slow" skips them)
 test: $(STAMP) typecheck
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
+# the environment and build outputs; a user's runs/ (reports, datasets, policies) stays
 clean:
-	rm -rf $(VENV) runs .pytest_cache build
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis build
+
+# the main job's and benches' outputs under runs/ (separate from clean on purpose)
+clean-runs:
+	@echo "deleting runs/ (main-job reports, datasets, policies)"
+	rm -rf runs

@@ -1,4 +1,5 @@
-"""Strict JSON output (DESIGN §8): no ``NaN`` / ``Infinity`` tokens, which are not JSON.
+"""Strict JSON output (docs/formats.md#json-conventions): no ``NaN`` / ``Infinity`` tokens, which
+are not JSON.
 
 A non-finite float is written as ``null`` (the value is undefined: a mean of no cases, a
 ratio over a zero gap); numpy scalars and arrays become plain numbers and lists. Files are

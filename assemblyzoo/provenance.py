@@ -1,6 +1,7 @@
 """Which assemblyzoo wrote a result: the package version and, when it runs from a git
-checkout, the commit (DESIGN §8: every ``--json`` result, dataset manifest and report names
-them). No CLI import here: library code that writes files calls :func:`provenance` too."""
+checkout, the commit (docs/formats.md#provenance: every ``--json`` result, dataset manifest and
+report names them). No CLI import here: library code that writes files calls :func:`provenance`
+too."""
 
 from __future__ import annotations
 

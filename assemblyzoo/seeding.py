@@ -1,5 +1,6 @@
 """Seeding: every result is reproducible from one seed, and every derived stream comes from
-here (DESIGN: one ``np.random.Generator`` passed in, no global RNG, no hash order).
+here (docs/architecture.md#seeding: one ``np.random.Generator`` passed in, no global RNG, no hash
+order).
 
 Derived streams are NumPy ``SeedSequence`` children or keyed sequences, so they are the same
 in any process and independent of the order in which they are drawn:

@@ -1,6 +1,6 @@
-"""Shared pieces of validating a file a user hands in (DESIGN §8): the packaged JSON schemas,
-JSON paths that name the field at fault, and the rejection of NaN / infinite numbers (which
-JSON Schema cannot express)."""
+"""Shared pieces of validating a file a user hands in (docs/formats.md#validation): the packaged
+JSON schemas, JSON paths that name the field at fault, and the rejection of NaN / infinite numbers
+(which JSON Schema cannot express)."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def reject_mjcf_file_references(mjcf: str, where: str) -> None:
     a user hands in; ``where`` names it) could read anything beyond itself: an ``<include>``,
     a plugin, any ``file*`` attribute (mesh, texture, hfield, skin, model files), an
     asset/mesh/texture folder, or a DTD (entities). Compiling such MJCF would read, and echo
-    into errors, arbitrary files of this machine (DESIGN §8)."""
+    into errors, arbitrary files of this machine (docs/formats.md#validation)."""
     import xml.etree.ElementTree as ET
 
     from assemblyzoo.errors import ScenarioError

@@ -1,4 +1,5 @@
-"""Validation shared by every environment (DESIGN §6): actions, render modes, episode ends.
+"""Validation shared by every environment (docs/envs.md#invalid-actions): actions, render modes,
+episode ends.
 
 An action outside the space, of a non-integer type (bool, float, NaN, string, None, an array
 that is not a scalar integer) raises ``ValueError`` before it reaches a planner; so does an

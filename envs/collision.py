@@ -1,4 +1,5 @@
-"""Robot-robot and robot-scene collision queries for given configurations (DESIGN §4).
+"""Robot-robot and robot-scene collision queries for given configurations
+(docs/scenes.md#collision-queries).
 
 Seed A §II needs "robot bodies must not intersect" for every pair of configurations in an
 operation; seed B Appendix A monitors the minimum distance between arms. Both cells assign

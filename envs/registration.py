@@ -1,4 +1,4 @@
-"""Every environment of assemblyzoo, registered in one place (DESIGN §6).
+"""Every environment of assemblyzoo, registered in one place (docs/envs.md).
 
 Gymnasium envs are registered under the ``assemblyzoo/`` namespace when ``assemblyzoo.envs``
 is imported; PettingZoo envs are modules ``assemblyzoo.envs.<name>_v<N>``.

@@ -1,4 +1,4 @@
-"""MuJoCo import with a headless GL default, and off-screen rendering (DESIGN §4).
+"""MuJoCo import with a headless GL default, and off-screen rendering (docs/scenes.md#rendering).
 
 MuJoCo picks its OpenGL backend once, when ``mujoco`` is first imported, from ``MUJOCO_GL``.
 Every assemblyzoo module imports MuJoCo through this module so that the default is EGL

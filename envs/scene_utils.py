@@ -1,4 +1,5 @@
-"""Helpers shared by the cell builders (envs/wing/scene.py, envs/chair/scene.py), DESIGN §4.
+"""Helpers shared by the cell builders (envs/wing/scene.py, envs/chair/scene.py),
+docs/scenes.md#conventions.
 
 Cells are assembled in memory with ``mujoco.MjSpec``: the shared template
 assets/common/cell.xml (floor, lights, materials), robots attached from their Menagerie-style

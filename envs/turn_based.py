@@ -1,4 +1,5 @@
-"""The PettingZoo forms of the suite's turn-based games, written once (DESIGN §6).
+"""The PettingZoo forms of the suite's turn-based games, written once
+(docs/envs.md#turn-based-games).
 
 The three PettingZoo envs are games where, at each decision, some agents act (SPIA's next
 bidder, the youBot holding the chair, the first-to-finish wing robot) and the others wait.

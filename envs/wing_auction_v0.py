@@ -25,7 +25,8 @@ DOC = """
     bidding round. Every agent always choosing id k reproduces ``spia(case, k)`` exactly.
 
     ## Action Space
-    ``Discrete(32)``: the heuristic id (DESIGN §3: lexicographic in [b1, b2, b3, b4]).
+    ``Discrete(32)``: the heuristic id, lexicographic in [b1, b2, b3, b4]
+    (docs/wing-cell.md#heuristic-ids).
 
     ## Observation Space
     ``Dict(observation=Box(0, 1000, (OBS_SIZE,), float32), action_mask=Box(0, 1, (32,),

@@ -1,4 +1,5 @@
-"""Held-out evaluation of heuristic selectors (seed B §5.5.2-5.5.3, Table 5.6; DESIGN §7).
+"""Held-out evaluation of heuristic selectors (seed B §5.5.2-5.5.3, Table 5.6;
+docs/wing-cell.md#heuristic-selection).
 
 Seed B trains on 800 randomly chosen cases of a profile and tests on the remaining 200. Every
 selector is reported against the single best heuristic (SBS, chosen on the training cases) and

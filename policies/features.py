@@ -1,9 +1,9 @@
 """Characteristic variables and the SPIA selection dataset (seed B §5.4.2, Table 5.3).
 
 One row per leftover case: the seven characteristic variables ``c1..c7`` of Table 5.3 and the
-eq. 5.3 efficiency of every SPIA heuristic id ``k`` (DESIGN §3: id ``k`` is the thesis's
-``M_{k+1}``). The SPIA dataset command writes this contract as Parquet; ``load_dataset`` reads
-and validates it.
+eq. 5.3 efficiency of every SPIA heuristic id ``k`` (docs/wing-cell.md#heuristic-ids: id ``k`` is
+the thesis's ``M_{k+1}``). The SPIA dataset command writes this contract as Parquet;
+``load_dataset`` reads and validates it.
 
 Normalisation (§5.5.2, "we first normalize the characteristic variables"): DECISION, min-max
 scaling to [0, 1] with the training cases' range, so that the axis-aligned partition grid of

@@ -1,4 +1,5 @@
-"""Selector policies as JSON files (DESIGN §7-§8: no pickle, schema-validated).
+"""Selector policies as JSON files (docs/formats.md#selector-policy: no pickle,
+schema-validated).
 
 A policy file holds the method, its constructor parameters, the training cases' feature
 normalisation and the fitted state, validated against ``schemas/selector_policy.schema.json``.

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import sklearn
 from numpy.typing import NDArray
 from pysindy.optimizers import STLSQ
 
@@ -90,7 +91,11 @@ class SparseEfficiencyModel:
         target = 100.0 * (y - y.mean(axis=1, keepdims=True) if self.relative else y)
         opt = STLSQ(threshold=float(self.threshold), alpha=0.0, max_iter=int(self.max_iter),
                     unbias=True)
-        with warnings.catch_warnings():
+        # theta and target are finite float64 arrays (check_xy): sklearn's per-call parameter
+        # and finiteness checks inside STLSQ's thousands of ridge solves only cost time (they
+        # were two thirds of the main job's selection stage) and change no number
+        with warnings.catch_warnings(), sklearn.config_context(skip_parameter_validation=True,
+                                                               assume_finite=True):
             # pysindy warns when lambda removes every term; an empty model is a valid answer
             warnings.simplefilter("ignore")
             opt.fit(theta, target)

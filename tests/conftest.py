@@ -43,3 +43,11 @@ def exported_schedule(out, *args: str) -> dict:
     assert report["holes_missing"] == [] and report["holes_repeated"] == []
     assert report["separation_violations"] == 0 and report["gaps"] == 0 and report["passed"]
     return doc
+
+
+def without_progress(err: str) -> str:
+    """``err`` without the signs of life of ``assemblyzoo.progress`` (lines starting with its
+    prefix): what is left is a command's own messages (errors, hints, warnings)."""
+    from assemblyzoo.progress import PREFIX
+
+    return "".join(line for line in err.splitlines(keepends=True) if not line.startswith(PREFIX))

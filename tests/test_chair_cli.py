@@ -1,4 +1,5 @@
-"""``assemblyzoo plan`` writes a plan that a reader can rebuild and check (DESIGN §8)."""
+"""``assemblyzoo plan`` writes a plan that a reader can rebuild and check
+(docs/formats.md#plan-file)."""
 
 import json
 

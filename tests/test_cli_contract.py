@@ -1,4 +1,4 @@
-"""The CLI's error contract (issue 15 item 2, DESIGN §8), command by command.
+"""The CLI's error contract (issue 15 item 2, docs/cli.md#error-contract), command by command.
 
 A bad input prints one ``error:`` line naming the problem (and at most one ``hint:`` line),
 exits 2 and leaves the files it was given alone; a failed check exits 1; Ctrl-C exits 130 and
@@ -21,6 +21,7 @@ import pytest
 
 from assemblyzoo.cli import build_parser, main
 from assemblyzoo.errors import CheckFailed, ScenarioError, UsageError
+from assemblyzoo.progress import PREFIX
 
 
 @dataclass(frozen=True)
@@ -366,7 +367,11 @@ def test_cli__bad_input_is_one_line_and_an_exit_code(bad: Bad, tmp_path: Path, c
     code = main(argv)
     out, err = capsys.readouterr()
     assert "Traceback" not in out + err
-    lines = [line for line in err.splitlines() if line.strip()]
+    # signs of life (assemblyzoo.progress) are not part of the message: at most a "started"
+    # line of the work that the bad input stopped, never a "done" line
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith(PREFIX)]
+    progress = [line for line in err.splitlines() if line.startswith(PREFIX)]
+    assert all(line.endswith(")") and ": started" in line for line in progress), err
     assert code == bad.code, err
     if bad.code == 130:
         assert len(lines) == 1 and re.search(bad.names, lines[0]), err

@@ -24,6 +24,7 @@ from assemblyzoo.training.backends.dataset import (
 )
 from assemblyzoo.training.backends.parts import ResumeMismatchError
 from assemblyzoo.training.datasets.spia_dataset import columns, generate
+from tests.conftest import without_progress
 
 CASES, CHUNK = 4, 2  # two parts
 PART0, PART1 = "part-0000000-0000002.parquet", "part-0000002-0000004.parquet"
@@ -193,7 +194,7 @@ def _outcome(capsys, *argv: str) -> tuple[int, str]:
     except SystemExit as exc:
         code = exc.code
         return (code, "") if isinstance(code, int) else (2, str(code))
-    return rc, capsys.readouterr().err
+    return rc, without_progress(capsys.readouterr().err)
 
 
 @pytest.fixture
@@ -224,7 +225,7 @@ def test_cli__ctrl_c_exits_130_saying_how_to_resume_then_resume_warns_and_finish
     monkeypatch.setattr(small_chunks, "_chunk", real)
     (parts / PART0).write_bytes(b"garbage")
     assert _cli("--cases", "4", "--out", str(out), "--resume", "--workers", "2") == 0
-    err = capsys.readouterr().err
+    err = without_progress(capsys.readouterr().err)
     assert err.startswith(f"warning: recomputed {parts / PART0} (checksum missing or wrong")
     pd.testing.assert_frame_equal(pd.read_parquet(out), fresh)
 

@@ -1,4 +1,5 @@
-"""IRB-120 kinematics (DESIGN §4): FK against MuJoCo, closed-form IK round trips, reach."""
+"""IRB-120 kinematics (docs/scenes.md#irb-120): FK against MuJoCo, closed-form IK round trips,
+reach."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""youBot kinematics (DESIGN §4, seed A §III): FK against MuJoCo, analytic and base-sampled IK."""
+"""youBot kinematics (docs/scenes.md#youbot, seed A §III): FK against MuJoCo, analytic and
+base-sampled IK."""
 
 from __future__ import annotations
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -11,18 +13,81 @@ import pandas as pd
 import pytest
 
 from assemblyzoo.policies.evaluation import train_test_split_indices
-from assemblyzoo.training.main_job import MainJobArgs, run_main_job
+from assemblyzoo.progress import PREFIX
+from assemblyzoo.training.main_job import (
+    STAGES,
+    MainJobArgs,
+    format_summary,
+    preset_args,
+    run_main_job,
+)
 
 FIGURES = ("efficiency.png", "gantt.png", "allocation.png", "cell.png", "selector_map.png",
            "selector_map_axis_aligned.png", "selector_map_forest.png")
 
 
 @pytest.fixture(scope="module")
-def job(tmp_path_factory):
+def job_and_log(tmp_path_factory):
+    """The main job on two worker processes with signs of life on (stderr captured: not a
+    terminal, so one line per stage)."""
     out = tmp_path_factory.mktemp("runs") / "main"
-    args = MainJobArgs(cases=20, seed=3, out=str(out), workers=1, folds=2,
-                       per_decision_rl_steps=256, per_decision_optimum_limit=2.0)
-    return args, run_main_job(args)
+    args = MainJobArgs(cases=20, seed=3, out=str(out), workers=2, folds=2, progress=True,
+                       per_decision_cases=4, per_decision_train_cases=8,
+                       per_decision_rl_steps=256, per_decision_optimum_cases=4,
+                       per_decision_optimum_limit=2.0)
+    log = io.StringIO()
+    with contextlib.redirect_stderr(log):
+        result = run_main_job(args)
+    return (args, result), log.getvalue()
+
+
+@pytest.fixture(scope="module")
+def job(job_and_log):
+    return job_and_log[0]
+
+
+def test_main_job__off_a_terminal_prints_a_line_when_each_stage_starts_and_ends(
+        job_and_log) -> None:
+    _, log = job_and_log
+    lines = log.splitlines()
+    for i, name in enumerate(STAGES, start=1):
+        head = f"{PREFIX} main job {i}/{len(STAGES)} {name}: "
+        assert f"{head}started" in "\n".join(lines), name
+        assert any(x.startswith(f"{head}done in ") for x in lines), name
+    assert any(x.startswith(f"{PREFIX} main job 1/6 dataset: done in ") and
+               x.endswith("20/20 cases") for x in lines)
+
+
+def test_main_job__summary_states_the_per_decision_headline(job) -> None:
+    args, result = job
+    head = result["headline"]["per_decision"]
+    assert sorted(head) == ["ch5-1", "ch5-2"]
+    for profile, h in head.items():
+        r = result["per_decision"]["profiles"][profile]
+        for k, m in h["methods"].items():
+            assert m["efficiency_mean"] == r["methods"][k]["efficiency_mean"]
+            assert m["efficiency_ci95"] > 0
+        same = r["optimum"]["method_efficiency_mean"]
+        assert h["methods"]["sbs"]["gap_to_optimum"] == pytest.approx(
+            same["optimum"] - same["sbs"])
+        assert h["methods"]["optimum"]["gap_to_optimum"] == 0
+    text = format_summary(result)
+    assert "Per-decision ch5-1 (4 held-out cases; CP-SAT on 4" in text
+    assert f"SBS (id {head['ch5-1']['sbs_heuristic']})" in text
+    md = (Path(args.out) / "report.md").read_text()
+    summary = md[md.index("## Summary"):md.index("## ", md.index("## Summary") + 3)]
+    assert "Per-decision" in summary and "CP-SAT" in summary
+
+
+def test_preset_args__paper_sizes_and_overrides() -> None:
+    quick, paper = preset_args("quick"), preset_args("paper", seed=7, cases=None)
+    assert quick == replace(MainJobArgs(), preset="quick")
+    assert (paper.cases, paper.per_decision_cases, paper.per_decision_rl_steps) == (
+        1000, 200, 40_000)
+    assert paper.seed == 7 and paper.preset == "paper"
+    assert preset_args("paper", cases=50).cases == 50
+    with pytest.raises(ValueError, match="preset"):
+        preset_args("huge")
 
 
 def test_main_job__writes_the_report_files(job) -> None:
@@ -67,6 +132,13 @@ def test_main_job__numbers_agree_with_the_dataset(job) -> None:
     assert saved["table_5_4"]["separation_violations"] == 0
 
 
+def _without_times(doc):
+    """``doc`` without its wall-clock figures (``ms_per_case_median``), which no rerun repeats."""
+    if isinstance(doc, dict):
+        return {k: _without_times(v) for k, v in doc.items() if k != "ms_per_case_median"}
+    return doc
+
+
 def test_main_job__resume_reuses_finished_stages(job, monkeypatch) -> None:
     args, result = job
     import assemblyzoo.training.backends.dataset as ds
@@ -78,7 +150,7 @@ def test_main_job__resume_reuses_finished_stages(job, monkeypatch) -> None:
     monkeypatch.setattr(ds, "generate_dataset", fail)
     monkeypatch.setattr(sb, "run_benchmark", fail)
     again = run_main_job(replace(args, resume=True, render=False))
-    assert again["headline"] == result["headline"]
+    assert _without_times(again["headline"]) == _without_times(result["headline"])
     assert again["example"] == result["example"]
 
 
@@ -126,7 +198,7 @@ def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
     stage = result["per_decision"]
     assert list(stage["profiles"]) == [args.profile, "ch5-2"]
     for pd_ in stage["profiles"].values():
-        assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 16
+        assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 8
         m = pd_["methods"]
         assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
         assert m["vbs"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12

@@ -103,7 +103,7 @@ def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heur
                  "--quiet"]) == 0
     r = json.loads(out.read_text())
     for k in ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl"):
-        assert set(r["methods"][k]) == {"efficiency_mean", "efficiency_std",
+        assert set(r["methods"][k]) == {"efficiency_mean", "efficiency_std", "efficiency_ci95",
                                         "ms_per_case_median"}
     assert r["optimum"] is None and r["training"]["rl"]["warm_start"]
     from assemblyzoo.training.experiments.per_decision_bench import format_table
@@ -141,3 +141,20 @@ def test_per_decision_policy_file__drives_wing_auction_v0_as_it_plays_alone(trai
     assert final == pytest.approx(efficiency_eq_5_3(case, alone.makespan, alone.tool_changes))
     with pytest.raises(ValueError, match="does not exist"):
         make_policy(str(tmp_path / "missing.json"))
+
+
+def test_bench_per_decision__same_numbers_on_one_or_two_workers() -> None:
+    """Labels, PPO and held-out cases on a process pool give the numbers of this process."""
+    from assemblyzoo.training.backends import LocalBackend
+    from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
+
+    args = PerDecisionArgs("ch5-2", cases=4, seed=1, train_cases=4, dagger_iterations=2,
+                           optimum_cases=1, optimum_limit=2.0, curve=True, rl_steps=128, chunk=2)
+    one, two = (run_benchmark(args, backend=LocalBackend(w)) for w in (1, 2))
+    for r in (one, two):
+        r.pop("_example")
+    assert one["efficiency_per_case"] == two["efficiency_per_case"]
+    assert one["learning_curve"] == two["learning_curve"]
+    assert one["sbs_heuristic"] == two["sbs_heuristic"]
+    assert one["training"]["rows"] == two["training"]["rows"] > 0
+    assert one["optimum"]["method_efficiency_mean"] == two["optimum"]["method_efficiency_mean"]

@@ -19,6 +19,7 @@ from assemblyzoo.training.per_decision_train import (
     ResumeMismatchError,
     train_per_decision,
 )
+from tests.conftest import without_progress
 
 ARGS = PerDecisionTrainArgs(cases=3, iterations=2, chunk=1)  # 3 parts per stage
 
@@ -137,7 +138,8 @@ def test_train_per_decision_cli__two_workers_write_the_dagger_policy_and_summary
     assert json.loads(js.read_text())["resumed_parts"] == 9
     capsys.readouterr()
     assert _cli("--out", str(out), "--resume", "--seed", "3") == 2
-    assert capsys.readouterr().err.startswith("error: resume: --seed is 3 here but 0 in ")
+    assert without_progress(capsys.readouterr().err).startswith(
+        "error: resume: --seed is 3 here but 0 in ")
 
 
 @pytest.mark.parametrize("bad, match", [(("--workers", "0"), "--workers"),

@@ -1,4 +1,5 @@
-"""Rendering (DESIGN §4): RGB arrays of both cells, PNG output, the CLI, the no-GL error."""
+"""Rendering (docs/scenes.md#rendering): RGB arrays of both cells, PNG output, the CLI, the no-GL
+error."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The chair and block cells (seed A §II, §V; DESIGN §4): tasks as data, scenes, collisions."""
+"""The chair and block cells (seed A §II, §V; docs/scenes.md#chair-scene): tasks as data, scenes,
+collisions."""
 
 from __future__ import annotations
 

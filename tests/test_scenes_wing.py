@@ -1,4 +1,5 @@
-"""The wing cell scene (seed B §3.4, Fig. 3.10; DESIGN §4): compile, names, holes, collisions."""
+"""The wing cell scene (seed B §3.4, Fig. 3.10; docs/scenes.md#wing-scene): compile, names, holes,
+collisions."""
 
 from __future__ import annotations
 

@@ -21,7 +21,8 @@ from assemblyzoo.training.datasets import spia_dataset
 
 def _check(case, timelines, tool_changes, jumps=None):
     """Every hole once, separation, and the tool changes: the first leftover tool is free
-    (DESIGN §3), so a change is counted between consecutive tasks of different tools."""
+    (docs/wing-cell.md#tools), so a change is counted between consecutive tasks of different
+    tools."""
     p = case.problem
     assert separation_violations(timelines, p.threshold) == 0
     done = sorted(int(t) for tl in timelines for t in tl.task[tl.kind == TASK])

@@ -13,7 +13,8 @@ from assemblyzoo.envs.wing.monitor import check_times, explicit_schedule, monito
 
 def synthetic_schedule(plans: dict[str, list[tuple[float, float]]],
                        repair: dict[str, int] | None = None) -> dict:
-    """An exported schedule (DESIGN §8): 30 s tasks at the given (x, y) ft, optional repairs."""
+    """An exported schedule (docs/formats.md#schedule-file): 30 s tasks at the given (x, y) ft,
+    optional repairs."""
     cell = wing_cell(1)
     robots = [{"name": r.name, "base": list(r.base), "reach": r.reach, "side": r.side}
               for r in cell.robots]

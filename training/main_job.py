@@ -1,6 +1,7 @@
 """The main job (``assemblyzoo run``, issue 9): seed B Ch. 5 end to end on its embedded default.
 
-Stages, each behind a progress bar:
+Stages, each with a progress bar on a terminal and a line when it starts and ends elsewhere
+(``assemblyzoo.progress``):
 
 1. ``dataset`` — ``cases`` seeded Profile ``ch5-1`` leftover cases; on each, the Table 5.4
    baseline and the 32 SPIA heuristics (``spia_dataset`` rows on the chosen backend, every
@@ -27,36 +28,42 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import time
-from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-from tqdm import tqdm
+
+from assemblyzoo.progress import progress_bar
+from assemblyzoo.training.main_job_summary import format_summary, headline, learned_selector
+
+if TYPE_CHECKING:  # pandas is imported by the stages that use it: ``run --help`` stays light
+    import pandas as pd
 
 #: the smaller forest grid of the main job (the selection bench tunes over five entries)
 MAIN_FOREST_GRID: tuple[dict[str, Any], ...] = (
     {"portfolio_size": 8, "min_samples_leaf": 10},
     {"portfolio_size": 32, "min_samples_leaf": 10},
 )
-#: the learned selector of the headline and the example case: chosen in advance (the strongest
-#: in ``bench selection``'s CV), never by its score on the test cases it is reported on
-LEARNED_SELECTOR = "forest"
 #: the failure profiles of seed B Table 5.1
 PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
+#: the stages, in order (each prints a line when it starts and ends, docs/cli.md#progress)
+STAGES: tuple[str, ...] = ("dataset", "selection", "fidelity", "per_decision", "example",
+                           "report")
 
 
 @dataclass(frozen=True, slots=True)
 class MainJobArgs:
-    """Configuration of one main-job run."""
+    """Configuration of one main-job run; the defaults are the ``quick`` preset."""
 
     profile: str = "ch5-1"
     """failure profile set of the cases (seed B Table 5.1: ch5-1, ch5-2)"""
-    cases: int = 400
-    """leftover cases; 20 % are held out (seed B uses 1000)"""
+    cases: int = 100
+    """leftover cases of the dataset, selection and fidelity stages; 20 % are held out
+    (seed B uses 1000: the ``paper`` preset)"""
     seed: int = 0
     """one seed for the cases, the split and every selector"""
     cell: str = "mock"
@@ -65,8 +72,8 @@ class MainJobArgs:
     """run folder"""
     backend: str = "local"
     """``local`` processes or ``ray``"""
-    workers: int = 2
-    """local processes, or CPUs of a fresh local Ray cluster"""
+    workers: int | None = None
+    """local processes, or CPUs of a fresh local Ray cluster (None: every core)"""
     address: str | None = None
     """address of a running Ray cluster (``--backend ray``)"""
     folds: int = 3
@@ -76,19 +83,47 @@ class MainJobArgs:
     render: bool = True
     """MuJoCo picture of the cell in the report"""
     progress: bool = False
-    """tqdm bars"""
+    """signs of life on stderr: tqdm bars on a terminal, a line per stage elsewhere"""
     bench_sources: tuple[str, ...] = ()
     """benchmark JSON files or folders to show in the report (default: ``out``'s parent)"""
-    per_decision_rl_steps: int = 40_000
+    per_decision_cases: int = 20
+    """held-out cases of the per-decision stage, per profile"""
+    per_decision_train_cases: int = 40
+    """training cases of the per-decision stage (DAgger, PPO), per profile"""
+    per_decision_rl_steps: int = 2048
     """MaskablePPO timesteps of the per-decision stage, per profile"""
-    per_decision_optimum_cases: int = 5
+    per_decision_optimum_cases: int = 3
     """held-out cases of the per-decision stage also solved by CP-SAT, per profile"""
-    per_decision_optimum_limit: float = 10.0
+    per_decision_optimum_limit: float = 5.0
     """CP-SAT seconds per case there"""
+    preset: str = "quick"
+    """the name of the sizes these came from (``PRESETS``), for the report"""
 
     def identity(self) -> dict[str, Any]:
         """What the results depend on (a resumed run must match it)."""
         return {k: getattr(self, k) for k in ("profile", "cases", "seed", "cell", "folds")}
+
+    def worker_count(self) -> int:
+        """``workers``, or every core of this machine when None."""
+        return self.workers if self.workers is not None else max(1, os.cpu_count() or 1)
+
+
+#: sizes of the main job by name. ``quick`` (the default) fits a first run on a 2-core laptop
+#: in minutes; ``paper`` is seed B's 1000 cases with the long trainings (times: README).
+PRESETS: dict[str, dict[str, Any]] = {
+    "quick": {},
+    "paper": {"cases": 1000, "per_decision_cases": 200, "per_decision_train_cases": 200,
+              "per_decision_rl_steps": 40_000, "per_decision_optimum_cases": 20,
+              "per_decision_optimum_limit": 30.0},
+}
+
+
+def preset_args(name: str, **overrides: Any) -> MainJobArgs:
+    """``MainJobArgs`` of preset ``name`` with ``overrides`` (those that are not None)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+    given = {k: v for k, v in overrides.items() if v is not None}
+    return replace(MainJobArgs(), preset=name, **{**PRESETS[name], **given})
 
 
 def _check_manifest(args: MainJobArgs, out: Path) -> None:
@@ -105,75 +140,88 @@ def _check_manifest(args: MainJobArgs, out: Path) -> None:
     path.write_text(json.dumps(args.identity(), indent=2) + "\n")
 
 
-def dataset_stage(args: MainJobArgs, out: Path) -> pd.DataFrame:
-    """Stage 1: the SPIA dataset on the chosen backend (resumable)."""
+def _backend(args: MainJobArgs) -> Any:
     from assemblyzoo.training.backends import make_backend
+
+    return make_backend(args.backend, args.worker_count(), args.address)
+
+
+def dataset_stage(args: MainJobArgs, out: Path, tick: Callable[[int], None]) -> pd.DataFrame:
+    """Stage 1: the SPIA dataset on the chosen backend (resumable); ``tick(n)``: n more cases."""
+    import pandas as pd
+
     from assemblyzoo.training.backends.dataset import chunk_function, generate_dataset
 
     path = out / "dataset.parquet"
     if args.resume and path.exists():
         frame = pd.read_parquet(path)
         if len(frame) == args.cases:
+            tick(args.cases)
             return frame
-    backend = make_backend(args.backend, args.workers, args.address)
+    backend = _backend(args)
     try:
-        with tqdm(total=args.cases, disable=not args.progress, desc="cases", unit="case") as bar:
-            return generate_dataset(args.profile, args.cases, args.seed, path, backend,
-                                    resume=args.resume, progress=bar.update,
-                                    chunk_fn=chunk_function(args.cell))
+        return generate_dataset(args.profile, args.cases, args.seed, path, backend,
+                                resume=args.resume, progress=tick,
+                                chunk_fn=chunk_function(args.cell))
     finally:
         backend.close()
 
 
-def fidelity_stage(args: MainJobArgs, out: Path, frame: pd.DataFrame) -> dict[str, Any] | None:
+def fidelity_stage(args: MainJobArgs, out: Path, frame: pd.DataFrame,
+                   tick: Callable[[int], None]) -> dict[str, Any] | None:
     """Stage 3: Tables 5.4-5.5 of both profiles beside the thesis (seed B's wing only; the
     other profile's dataset is written, resumably, to ``dataset_<profile>.parquet``)."""
+    import pandas as pd
+
     from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
-    from assemblyzoo.training.backends import make_backend
     from assemblyzoo.training.backends.dataset import generate_dataset
     from assemblyzoo.training.experiments.fidelity import fidelity_tables
 
     if args.cell != "mock" or args.profile not in PROFILES:
         return None
     frames = {args.profile: frame}
-    for other in (p for p in PROFILES if p != args.profile):
-        path = out / f"dataset_{other}.parquet"
-        if args.resume and path.exists() and len(pd.read_parquet(path)) == args.cases:
-            frames[other] = pd.read_parquet(path)
-            continue
-        backend = make_backend(args.backend, args.workers, args.address)
-        try:
+    backend = _backend(args)
+    try:
+        for other in (p for p in PROFILES if p != args.profile):
+            path = out / f"dataset_{other}.parquet"
+            if args.resume and path.exists() and len(pd.read_parquet(path)) == args.cases:
+                frames[other] = pd.read_parquet(path)
+                tick(args.cases)
+                continue
             frames[other] = generate_dataset(other, args.cases, args.seed, path, backend,
-                                             resume=args.resume)
-        finally:
-            backend.close()
-    return fidelity_tables(dict(sorted(frames.items())), args.seed, DEFAULT_TOOL_LAYOUT)
+                                             resume=args.resume, progress=tick)
+        return fidelity_tables(dict(sorted(frames.items())), args.seed, DEFAULT_TOOL_LAYOUT,
+                               backend=backend)
+    finally:
+        backend.close()
 
 
 def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | None:
-    """Stage 4: per-decision selection (issue 14) on seed B's wing, for both failure profiles:
-    a fifth of the cases held out, the rest trained on, the CP-SAT optimum on the first
-    ``per_decision_optimum_cases`` held-out cases; the Gantt chart of the job's profile's
-    first held-out case and the learning curves go to ``figures``."""
-    from assemblyzoo.training.experiments.per_decision_bench import (
-        PerDecisionArgs,
-        run_benchmark,
-    )
+    """Stage 4: per-decision selection (issue 14) on seed B's wing, for both failure profiles,
+    their phases side by side on the backend (``per_decision_bench.run_profiles``):
+    ``per_decision_cases`` held-out cases, ``per_decision_train_cases`` others trained on, the
+    CP-SAT optimum on the first ``per_decision_optimum_cases`` held-out cases; the Gantt chart
+    of the job's profile's first held-out case and the learning curves go to ``figures``."""
+    from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_profiles
     from assemblyzoo.training.report import figures as fig
 
     if args.cell != "mock":
         return None
-    held = max(2, args.cases // 5)
+    order = sorted({args.profile, *PROFILES}, key=lambda p: p != args.profile)
+    runs = [PerDecisionArgs(
+        profile, args.per_decision_cases, args.seed, args.per_decision_train_cases, curve=True,
+        optimum_cases=min(args.per_decision_optimum_cases, args.per_decision_cases),
+        optimum_limit=args.per_decision_optimum_limit, rl_steps=args.per_decision_rl_steps)
+        for profile in order]
+    backend = _backend(args)
+    try:
+        results = run_profiles(runs, backend, args.progress)
+    finally:
+        backend.close()
     profiles: dict[str, Any] = {}
-    example: dict[str, Any] = {}
-    for profile in sorted({args.profile, "ch5-1", "ch5-2"}, key=lambda p: p != args.profile):
-        result = run_benchmark(PerDecisionArgs(
-            profile, held, args.seed, args.cases - held, curve=True,
-            optimum_cases=min(args.per_decision_optimum_cases, held),
-            optimum_limit=args.per_decision_optimum_limit,
-            rl_steps=args.per_decision_rl_steps))
-        ex = result.pop("_example")
-        example = example or ex
+    example = results[0].pop("_example")
+    for profile, result in zip(order, results, strict=True):
+        result.pop("_example", None)
         result.pop("efficiency_per_case", None)
         profiles[profile] = result
         fig.learning_curve(result["learning_curve"], result["methods"],
@@ -255,12 +303,6 @@ def extended_features_of(frame: pd.DataFrame, cell: str) -> np.ndarray:
                       for p, s in zip(frame["profile"], frame["seed"], strict=True)])
 
 
-def learned_selector(selection: dict[str, Any]) -> str:
-    """The learned selector the headline reports (``LEARNED_SELECTOR``; k-means if the
-    selection stage has none)."""
-    return LEARNED_SELECTOR if LEARNED_SELECTOR in selection["test"] else "kmeans"
-
-
 def example_stage(frame: pd.DataFrame, selection: dict[str, Any], args: MainJobArgs
                   ) -> dict[str, Any]:
     """Stage 3: the held-out case whose baseline efficiency is nearest the test median, with
@@ -318,30 +360,31 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
         name for name, f in (("dataset", "dataset.parquet"), ("selection", "stages/selection.json"))
         if (out / f).exists()]
     seconds: dict[str, float] = {}
-    bar = tqdm(total=6, disable=not args.progress, desc="main job", unit="stage")
 
     @contextlib.contextmanager
-    def stage(name: str) -> Iterator[None]:
-        bar.set_postfix_str(name)
+    def stage(name: str, total: int | None = None, unit: str = "cases") -> Iterator[Any]:
+        i = STAGES.index(name) + 1
         t = time.perf_counter()
-        yield
+        with progress_bar(total=total, enabled=args.progress, unit=unit,
+                          desc=f"main job {i}/{len(STAGES)} {name}") as bar:
+            yield bar
         seconds[name] = time.perf_counter() - t
-        bar.update()
 
-    with stage("dataset"):
-        frame = dataset_stage(args, out)
+    with stage("dataset", args.cases) as bar:
+        frame = dataset_stage(args, out, bar.update)
     with stage("selection"):
         selection = _load_or_run_selection(frame, args, out, figures)
-    with stage("fidelity"):
-        fidelity = fidelity_stage(args, out, frame)
+    with stage("fidelity", args.cases) as bar:
+        fidelity = fidelity_stage(args, out, frame, bar.update)
     with stage("per_decision"):
         per_decision = per_decision_stage(args, figures)
     with stage("example"):
         example = example_stage(frame, selection, args)
     with stage("report"):
+        config = {k: v for k, v in asdict(args).items() if k not in ("progress", "bench_sources")}
+        config["workers"] = args.worker_count()
         result: dict[str, Any] = {
-            "job": "main", "config": {k: v for k, v in asdict(args).items()
-                                      if k not in ("progress", "bench_sources")},
+            "job": "main", "config": config,
             "table_5_4": table_5_4(frame, args.profile), "selection": selection,
             "example": example, "seconds": seconds, "resumed_stages": reused,
             "fidelity": fidelity, "per_decision": per_decision,
@@ -349,7 +392,6 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
         result["headline"] = headline(result)
         rendered = draw_figures(result, frame, figures, render=args.render)
         tables = bench_tables(args.bench_sources or [out.parent])
-    bar.close()
     for name in reused:
         seconds[name] = float(seconds_before.get(name, seconds[name]))
     seconds["total"] = sum(seconds.values())
@@ -362,39 +404,4 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     return result
 
 
-def headline(result: dict[str, Any]) -> dict[str, Any]:
-    """The few numbers a user reads first (efficiencies as fractions)."""
-    t54, sel = result["table_5_4"]["methods"], result["selection"]
-    name = learned_selector(sel)
-    return {"baseline_mean": t54["baseline"]["efficiency_mean"],
-            "spia_avg_mean": t54["spia_avg"]["efficiency_mean"],
-            "spia_top_mean": t54["spia_top"]["efficiency_mean"],
-            "top_heuristic_id": t54["spia_top"]["heuristic_id"],
-            "test_sbs": sel["test"]["sbs"], "test_vbs": sel["test"]["vbs"],
-            "test_kmeans": sel["test"]["kmeans"], "test_axis_aligned": sel["test"]["axis_aligned"],
-            "learned_selector": name, "test_learned": sel["test"][name],
-            "closed_gap_kmeans": sel["closed_gap"]["kmeans"],
-            "closed_gap_axis_aligned": sel["closed_gap"]["axis_aligned"],
-            "closed_gap_learned": sel["closed_gap"][name],
-            "test_learned_extended": sel["test"].get("forest_extended"),
-            "closed_gap_learned_extended": sel["closed_gap"].get("forest_extended")}
-
-
-def format_summary(result: dict[str, Any]) -> str:
-    """A few lines for the terminal."""
-    h, c = result["headline"], result["config"]
-    return "\n".join([
-        f"main job: {c['cases']} {c['profile']} cases, seed {c['seed']}, cell {c['cell']}, "
-        f"backend {c['backend']} x {c['workers']}: {result['seconds']['total']:.1f} s",
-        f"Table 5.4 mean efficiency: baseline {h['baseline_mean']:.1%}, SPIA avg "
-        f"{h['spia_avg_mean']:.1%}, SPIA top (id {h['top_heuristic_id']}) "
-        f"{h['spia_top_mean']:.1%}",
-        f"Table 5.6 held-out: SBS {h['test_sbs']:.2%}, k-means {h['test_kmeans']:.2%}, "
-        f"axis-aligned {h['test_axis_aligned']:.2%}, {h['learned_selector']} "
-        f"{h['test_learned']:.2%} (closed gap {h['closed_gap_learned']:.1%}), "
-        + (f"forest_extended {h['test_learned_extended']:.2%} (closed gap "
-           f"{h['closed_gap_learned_extended']:.1%}), "
-           if h.get("test_learned_extended") is not None else "")
-        + f"VBS {h['test_vbs']:.2%}",
-        f"report: {Path(c['out']) / 'report.html'}",
-    ])
+__all__ = ["PRESETS", "STAGES", "MainJobArgs", "format_summary", "preset_args", "run_main_job"]

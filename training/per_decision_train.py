@@ -4,10 +4,11 @@
 eq. 5.3 efficiency of the 32 fixed heuristics, seed B §5.4.2), but with the efficiencies and each
 iteration's labels computed per chunk of cases on a ``training.backends`` backend (the policy
 travels as its ``to_dict`` document) and put back in case order: the same policy whatever the
-backend, workers or completion order. With ``out_dir`` it resumes like a dataset (DESIGN §8):
-``manifest.json`` first, then each chunk atomically as ``<stage>-LO-HI.npz`` (stage ``sbs`` or
-``itI``; it records its run, stage and roll-in policy) with a ``.sha256`` sidecar; the manifest
-and part files are ``training.backends.parts``'s, shared with the SPIA dataset (issue 15).
+backend, workers or completion order. With ``out_dir`` it resumes like a dataset
+(docs/formats.md#resume): ``manifest.json`` first, then each chunk atomically as
+``<stage>-LO-HI.npz`` (stage ``sbs`` or ``itI``; it records its run, stage and roll-in policy) with
+a ``.sha256`` sidecar; the manifest and part files are ``training.backends.parts``'s, shared with
+the SPIA dataset (issue 15).
 """
 
 from __future__ import annotations
@@ -157,14 +158,16 @@ def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
 def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = None,
                        out_dir: str | Path | None = None, resume: bool = False,
                        progress: Callable[[int], None] | None = None,
-                       policy_path: str | Path | None = None
+                       policy_path: str | Path | None = None,
+                       on_iteration: Callable[[int, PerDecisionPolicy, int], None] | None = None
                        ) -> tuple[PerDecisionPolicy, dict[str, Any]]:
     """The DAgger policy of ``args`` on ``backend`` (default: this process) and a summary.
 
     ``out_dir`` keeps the manifest and parts; ``resume=True`` refuses another run's manifest
     (``ResumeMismatchError``), recomputes bad parts (``summary["recomputed_parts"]``). The policy
     goes to ``policy_path`` (default ``out_dir/policy.json``); ``progress(n)``: n more cases
-    done, of cases * (iterations + 1)."""
+    done, of cases * (iterations + 1); ``on_iteration(it, policy, rows)`` after each DAgger
+    iteration's fit (``dagger``'s ``progress``: the learning curve of ``bench per-decision``)."""
     t0 = time.perf_counter()
     generate_case(args.profile, case_seed(args.seed, args.first_case))  # forks inherit the plan
     backend = backend or LocalBackend(1)
@@ -212,6 +215,8 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         ys += [a["y"] for a in chunks]
         added.append(int(sum(len(a["y"]) for a in chunks)))
         policy.fit(np.vstack(xs), np.concatenate(ys))
+        if on_iteration is not None:
+            on_iteration(it, policy, int(sum(added)))
     out = Path(policy_path) if policy_path is not None else (
         parts / "policy.json" if parts is not None else None)
     if out is not None:

@@ -13,8 +13,9 @@ core) of
 
 The growth exponent b of ``t = a n^b`` is the least-squares slope of log t on log n, fitted
 over the holes sweep (fixed robots), the robots sweep (fixed density) and, for SPIA, against
-the number of leftover tasks. Times are wall-clock and machine-dependent (DESIGN §5 allows
-them in CLI experiments); the schedules themselves are seeded and deterministic.
+the number of leftover tasks. Times are wall-clock and machine-dependent
+(docs/architecture.md#work-counts-and-budgets allows them in CLI experiments); the schedules
+themselves are seeded and deterministic.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
-"""The ``assemblyzoo`` console script (DESIGN §8).
+"""The ``assemblyzoo`` console script (docs/cli.md).
 
 Each command lives in its own module with ``configure(parser)`` and ``run(args) -> int``;
-``COMMANDS`` maps command names to those modules, imported only when the command runs, so that
-``assemblyzoo --help`` stays fast and light.
+``COMMANDS`` maps command names to those modules; only the module of the command being run is
+imported (``add_commands``), so that ``assemblyzoo --help`` and ``COMMAND --help`` stay fast
+and light (a test builds the whole parser without pandas, gymnasium, torch, ray or mujoco).
 
 The error contract lives here, in :func:`main`: an expected error (bad input, a missing or
 malformed file, an unknown id, an invalid option value, a mismatched resume) prints
@@ -74,18 +75,44 @@ def _subparsers(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentPa
                 yield from _subparsers(child)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_words(argv: Sequence[str]) -> list[str]:
+    """The words of ``argv`` that are not options (``bench spia`` of ``--debug bench spia
+    --cases 3``): the command and, for a nested command, its sub-command."""
+    return [a for a in argv if not a.startswith("-")]
+
+
+def add_commands(parser: argparse.ArgumentParser, table: dict[str, tuple[str, str]],
+                 dest: str, metavar: str, words: Sequence[str] | None) -> None:
+    """One sub-parser per row of ``table`` (name -> (module, one-line help)), each with the
+    default ``_<dest>_module``. Only the command that ``words`` names is configured (its module
+    imported); the others keep their name and help, so that ``--help`` and parsing one command
+    import nothing else. ``words`` None configures every command (tests, the docs). A module
+    with a ``SUBCOMMANDS`` table (``bench``) gets its own sub-parsers the same way."""
+    sub = parser.add_subparsers(dest=dest, metavar=metavar, required=dest != "command")
+    for name, (module_name, help_text) in table.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(**{f"_{dest}_module": module_name})
+        if words is not None and (not words or words[0] != name):
+            continue
+        module = importlib.import_module(module_name)
+        rest = None if words is None else words[1:]
+        if hasattr(module, "SUBCOMMANDS"):
+            add_commands(p, module.SUBCOMMANDS, module.SUBCOMMAND_DEST, "NAME", rest)
+        else:
+            module.configure(p)
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; with ``argv``, only the command it names is configured
+    (``add_commands``), which keeps ``assemblyzoo --help`` and ``COMMAND --help`` light."""
     parser: argparse.ArgumentParser = _Parser(
         prog="assemblyzoo",
         description="Multi-robot assembly cells: environments, planners and benchmarks.",
     )
     parser.add_argument("--version", action="version", version=f"assemblyzoo {__version__}")
     parser.add_argument("--debug", action="store_true", help=DEBUG_HELP)
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, (module, help_text) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        p.set_defaults(_module=module)
-        importlib.import_module(module).configure(p)
+    add_commands(parser, COMMANDS, "command", "COMMAND",
+                 None if argv is None else _command_words(argv))
     for child in _subparsers(parser):
         # every command, nested ones (bench NAME, train WHAT) included, shows its defaults,
         # and takes --debug after the command name too (SUPPRESS: it never resets the global)
@@ -145,9 +172,9 @@ EXPECTED_ERRORS: tuple[type[BaseException], ...] = (
 def run_command(args: argparse.Namespace) -> int:
     """Run the parsed command under the error contract (module docstring); returns the code."""
     if getattr(args, "debug", False):
-        return int(importlib.import_module(args._module).run(args) or 0)
+        return int(importlib.import_module(args._command_module).run(args) or 0)
     try:
-        return int(importlib.import_module(args._module).run(args) or 0)
+        return int(importlib.import_module(args._command_module).run(args) or 0)
     except KeyboardInterrupt:
         resume = " rerun the same command with --resume to continue" if hasattr(
             args, "resume") else ""
@@ -183,7 +210,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv`` and run the command; returns the exit code (2 for an option argparse
     refuses). ``--help`` and ``--version`` print and raise ``SystemExit(0)``, as argparse
     does."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
@@ -196,7 +224,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return run_command(args)
 
 
-__all__ = ["COMMANDS", "UsageError", "build_parser", "main", "run_command"]
+__all__ = ["COMMANDS", "UsageError", "add_commands", "build_parser", "main", "run_command"]
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,5 +1,6 @@
 """``assemblyzoo bench NAME``: each benchmark is a CLI module (``assemblyzoo/cli/benches/``)
-with ``configure`` and ``run`` over a library function in ``training/experiments/``."""
+with ``configure`` and ``run`` over a library function in ``training/experiments/``; the CLI
+builds one sub-parser per row of ``SUBCOMMANDS`` and imports only the module of the one run."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import argparse
 import importlib
 
 #: name -> (module, one-line help). Add a benchmark by adding a row and a module.
-BENCHES: dict[str, tuple[str, str]] = {
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "two-stage": (
         "assemblyzoo.cli.benches.two_stage",
         "seed B Ch. 3: two-stage vs no optimisation vs greedy (Tables 3.2-3.3)",
@@ -35,13 +36,8 @@ BENCHES: dict[str, tuple[str, str]] = {
               "two-stage and SPIA times on generated wings up to 16 robots, 20 000 holes"),
 }
 
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    sub = parser.add_subparsers(dest="bench", metavar="NAME", required=True)
-    for name, (module, help_text) in BENCHES.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        p.set_defaults(_bench_module=module)
-        importlib.import_module(module).configure(p)
+#: the parsed name of the benchmark (``args.bench``); the CLI configures only the one named
+SUBCOMMAND_DEST = "bench"
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,5 +1,6 @@
 """Helpers shared by CLI commands: JSON output, progress bars, option types that validate
-values up front (DESIGN §8: a bad value is an ``error:`` line and exit 2 before any work)."""
+values up front (docs/cli.md#error-contract: a bad value is an ``error:`` line and exit 2 before any
+work)."""
 
 from __future__ import annotations
 
@@ -35,8 +36,9 @@ def write_json(result: dict[str, Any], target: str | None) -> None:
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:
-    """tqdm bars show only on a TTY and without --quiet (DESIGN §8)."""
-    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+    """Signs of life unless ``--quiet``: a tqdm bar on a terminal, lines on stderr elsewhere
+    (``assemblyzoo.progress``, docs/cli.md#progress)."""
+    return not getattr(args, "quiet", False)
 
 
 # -- option types: argparse turns an ArgumentTypeError into "error: argument --x: <message>"

@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
 
     from assemblyzoo.cli.common import progress_enabled
     from assemblyzoo.errors import UsageError
+    from assemblyzoo.progress import progress_bar
     from assemblyzoo.training.backends import make_backend
     from assemblyzoo.training.backends.dataset import PartIssue, generate_dataset, parts_folder
 
@@ -60,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
         tqdm.write(f"warning: {issue}", file=sys.stderr)
 
     try:
-        with tqdm(total=args.cases, disable=not progress_enabled(args),
-                  desc="spia dataset") as bar:
+        with progress_bar(total=args.cases, enabled=progress_enabled(args),
+                          desc="spia dataset", unit="cases") as bar:
             frame = generate_dataset(args.profile, args.cases, args.seed, args.out, backend,
                                      args.resume, tick, on_issue=warn)
     except KeyboardInterrupt:

@@ -1,8 +1,8 @@
 """``assemblyzoo plan chair|stairs-N|grid-N``: seed A Alg. 1 on a task, plan to JSON.
 
 Builds (or loads from the cache) the grasp-planning CSP, runs the anytime planner (seed A
-Alg. 1) with the given seed and work budget, and writes the plan of DESIGN §8 with every
-operation's MJCF (:mod:`assemblyzoo.envs.chair.plan_export`).
+Alg. 1) with the given seed and work budget, and writes the plan of docs/formats.md#plan-file with
+every operation's MJCF (:mod:`assemblyzoo.envs.chair.plan_export`).
 """
 
 from __future__ import annotations

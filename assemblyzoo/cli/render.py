@@ -1,4 +1,4 @@
-"""``assemblyzoo render``: pictures of the cells (DESIGN §4, issue 3).
+"""``assemblyzoo render``: pictures of the cells (docs/scenes.md#rendering, issue 3).
 
 ``assemblyzoo render wing|chair|stairs-N|grid-N [--op K] [--schedule FILE] [--time T]
 --out FILE.png``; a wing schedule can also be replayed to a short video (``--video FILE.mp4``).
@@ -58,7 +58,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def load_schedule(path: str) -> dict:
-    """Read an exported wing schedule (DESIGN §8), checking the fields the replay uses."""
+    """Read an exported wing schedule (docs/formats.md#schedule-file), checking the fields the
+    replay uses."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     result = load_result(folder)
     import pandas as pd
 
-    from assemblyzoo.training.main_job import headline
+    from assemblyzoo.training.main_job_summary import headline
     from assemblyzoo.training.report import bench_tables, draw_figures, write_documents
 
     frame = pd.read_parquet(folder / "dataset.parquet")

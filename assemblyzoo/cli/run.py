@@ -1,10 +1,12 @@
 """``assemblyzoo run``: the main job on its embedded default (issue 9, ``training/main_job.py``).
 
 Generates seeded Profile ``ch5-1`` leftover cases, evaluates the baseline and the 32 SPIA
-heuristics, fits and evaluates the heuristic selectors on held-out cases and writes
+heuristics, fits and evaluates the heuristic selectors on held-out cases, runs the
+per-decision stage on both profiles and writes
 ``<out>/report.html``, ``report.md``, ``results.json`` and the figures. ``--backend ray``
 runs the cases as Ray tasks (a local cluster unless ``--address`` names one); ``--resume``
-continues an interrupted run in ``--out``.
+continues an interrupted run in ``--out``. ``--preset quick`` (the default) sizes the job for
+a first run in minutes; ``--preset paper`` is seed B's 1000 cases with the long trainings.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from assemblyzoo.cli.common import (
     check_backend_options,
     existing_path,
     int_at_least,
+    non_negative_int,
+    positive_float,
     positive_int,
     progress_enabled,
     write_json,
@@ -29,24 +33,44 @@ MIN_CASES = 10
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from assemblyzoo.training.main_job import MainJobArgs
+    from assemblyzoo.training.main_job import PRESETS, MainJobArgs
 
     d = MainJobArgs()
+    parser.add_argument("--preset", default="quick", choices=list(PRESETS),
+                        help="sizes: 'quick' (minutes on a 2-core laptop) or 'paper' (seed B's "
+                             "1000 cases and the long trainings; times in the README); the "
+                             "options below override single sizes")
     parser.add_argument("--cases", type=int_at_least(MIN_CASES, " (the selectors need "
                                                                 "training and held-out cases)"),
-                        default=d.cases, help="leftover cases, 20 %% held out (thesis 1000)")
+                        default=None, help=f"leftover cases, 20 %% held out (quick {d.cases}, "
+                                           f"paper {PRESETS['paper']['cases']})")
     parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
                         help="failure profile set (seed B Table 5.1)")
     parser.add_argument("--seed", type=int, default=d.seed, help="one seed for everything")
     parser.add_argument("--cell", default=d.cell,
                         help="'mock' (seed B's wing) or a generated wing 'pairs=P[,density=D]'")
-    parser.add_argument("--workers", type=positive_int, default=d.workers,
-                        help="local processes, or CPUs of a fresh local Ray cluster")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="local processes, or CPUs of a fresh local Ray cluster "
+                             "(default: every core)")
     parser.add_argument("--backend", default=d.backend, choices=["local", "ray"],
                         help="where the cases run: local processes or Ray tasks")
     add_address_option(parser)
     parser.add_argument("--folds", type=int_at_least(2), default=d.folds,
                         help="k of the selection CV")
+    parser.add_argument("--per-decision-cases", type=positive_int, default=None,
+                        help=f"held-out cases of the per-decision stage, per profile (quick "
+                             f"{d.per_decision_cases})")
+    parser.add_argument("--per-decision-train-cases", type=positive_int, default=None,
+                        help=f"training cases of the per-decision stage (quick "
+                             f"{d.per_decision_train_cases})")
+    parser.add_argument("--rl-steps", type=non_negative_int, default=None,
+                        help=f"MaskablePPO timesteps per profile, 0: none (quick "
+                             f"{d.per_decision_rl_steps})")
+    parser.add_argument("--optimum-cases", type=non_negative_int, default=None,
+                        help=f"per-decision held-out cases also solved by CP-SAT (quick "
+                             f"{d.per_decision_optimum_cases})")
+    parser.add_argument("--optimum-limit", type=positive_float, default=None,
+                        help=f"CP-SAT seconds per case (quick {d.per_decision_optimum_limit:g})")
     parser.add_argument("--out", default=d.out, help="run folder")
     parser.add_argument("--resume", action="store_true",
                         help="continue an interrupted run in --out")
@@ -59,7 +83,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from assemblyzoo.training.main_job import MainJobArgs, format_summary, run_main_job
+    from assemblyzoo.training.main_job import format_summary, preset_args, run_main_job
 
     check_backend_options(args)
     if args.cell != "mock":
@@ -71,11 +95,15 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(str(exc), hint="e.g. --cell pairs=4,density=1.5") from None
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} is a file, not a run folder")
-    job = MainJobArgs(profile=args.profile, cases=args.cases, seed=args.seed, cell=args.cell,
-                      out=args.out, backend=args.backend, workers=args.workers,
-                      address=args.address, folds=args.folds, resume=args.resume,
-                      render=not args.no_render, progress=progress_enabled(args),
-                      bench_sources=tuple(args.bench_sources or ()))
+    job = preset_args(
+        args.preset, profile=args.profile, cases=args.cases, seed=args.seed, cell=args.cell,
+        out=args.out, backend=args.backend, workers=args.workers, address=args.address,
+        folds=args.folds, resume=args.resume, render=not args.no_render,
+        progress=progress_enabled(args), bench_sources=tuple(args.bench_sources or ()),
+        per_decision_cases=args.per_decision_cases,
+        per_decision_train_cases=args.per_decision_train_cases,
+        per_decision_rl_steps=args.rl_steps, per_decision_optimum_cases=args.optimum_cases,
+        per_decision_optimum_limit=args.optimum_limit)
     result = run_main_job(job)
     if not args.quiet and args.json != "-":
         print(format_summary(result))

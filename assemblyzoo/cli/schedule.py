@@ -1,4 +1,4 @@
-"""``assemblyzoo schedule wing``: write one wing schedule file (DESIGN §8).
+"""``assemblyzoo schedule wing``: write one wing schedule file (docs/formats.md#schedule-file).
 
 The file's format is documented in ``envs/wing/export.py`` (``assemblyzoo.wing_schedule/2``):
 each robot's intervals cover [0, makespan]; strict JSON, null where a metric is undefined.

@@ -1,6 +1,6 @@
 """``assemblyzoo train selector``: fit a heuristic-selection policy on a SPIA dataset and save
-it as JSON (seed B §5.4.2; DESIGN §7). ``assemblyzoo train rl``: an SB3 agent on a Gymnasium
-env (training/rl.py)."""
+it as JSON (seed B §5.4.2; docs/wing-cell.md#heuristic-selection). ``assemblyzoo train rl``: an SB3
+agent on a Gymnasium env (training/rl.py)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="the dataset (Parquet, from `dataset spia`)")
     p.add_argument("--method", default="forest",
                    choices=["kmeans", "axis", "forest", "kmeans_relative", "axis_relative",
-                            "sbs", "random"], help="the selector (seed B §5.4.2; DESIGN §7)")
+                            "sbs", "random"], help="the selector (seed B §5.4.2)")
     p.add_argument("--out", required=True, help="the policy file to write (JSON)")
     p.add_argument("--lambda", dest="lam", type=non_negative_float, default=None,
                    help="STLSQ sparsity for the dominant modes (None: chosen by the sweep)")
@@ -61,6 +61,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     q.add_argument("--rl-steps", type=positive_int, default=40_000,
                    help="MaskablePPO timesteps with --rl-out")
     q.add_argument("--json", metavar="PATH|-", default=None, help="write a training summary")
+    q.add_argument("--quiet", action="store_true", help="no progress, no summary")
     _add_rl_parser(sub)
 
 
@@ -114,14 +115,13 @@ def _train_per_decision(args: argparse.Namespace) -> int:
     exits 130 with the finished parts kept (``assemblyzoo.cli.main``)."""
     import sys
 
-    from tqdm import tqdm
-
     from assemblyzoo.cli.common import (
         check_backend_options,
         open_backend,
         progress_enabled,
         write_json,
     )
+    from assemblyzoo.progress import progress_bar
     from assemblyzoo.training.backends.dataset import parts_folder
     from assemblyzoo.training.per_decision_train import PerDecisionTrainArgs, train_per_decision
 
@@ -132,8 +132,9 @@ def _train_per_decision(args: argparse.Namespace) -> int:
     parts = parts_folder(args.out)
     backend = open_backend(args, args.workers)
     try:
-        with tqdm(total=args.cases * (args.iterations + 1), disable=not progress_enabled(args),
-                  desc="per-decision labels", unit="case") as bar:
+        with progress_bar(total=args.cases * (args.iterations + 1),
+                          enabled=progress_enabled(args), desc="per-decision labels",
+                          unit="cases") as bar:
             policy, summary = train_per_decision(job, backend, parts, args.resume,
                                                  bar.update, policy_path=args.out)
     except KeyboardInterrupt:
@@ -146,7 +147,7 @@ def _train_per_decision(args: argparse.Namespace) -> int:
         print(f"warning: recomputed part {part}", file=sys.stderr)
     if args.rl_out is not None:
         summary["rl"] = _train_rl_per_decision(args, policy, summary["sbs_heuristic"])
-    if args.json != "-":
+    if args.json != "-" and not args.quiet:
         print(f"per-decision policy: {args.cases} cases, base (SBS) id "
               f"{summary['sbs_heuristic']}, {summary['rows']} rows in "
               f"{summary['seconds']:.1f} s ({summary['resumed_parts']} parts resumed) -> "

@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import Any
 
 from assemblyzoo.cli.common import add_json_option, progress_enabled, write_json
-from assemblyzoo.envs.wing.monitor import monitor_schedule
 from assemblyzoo.errors import CheckFailed, ScenarioError, UsageError
 
 HINT = "give a file written by `assemblyzoo schedule wing --out FILE.json`"
@@ -54,6 +53,8 @@ def read_schedule(path: str) -> Any:
 def verify(args: argparse.Namespace) -> dict[str, Any]:
     """Check the file of ``args``: raises ``UsageError`` for a bad file, ``CheckFailed`` after
     writing the result when the schedule breaks the separation rule or collides in 3D."""
+    from assemblyzoo.envs.wing.monitor import monitor_schedule
+
     schedule = read_schedule(args.schedule)
     try:
         result = monitor_schedule(schedule, args.max_frames, args.standoff,

@@ -10,8 +10,9 @@ level is :meth:`AnytimeRegrasp.next_choice` and reproduces
 :func:`~assemblyzoo.planners.csp.anytime.anytime_regrasp` until Alg. 1 would fall back to the
 other n-combinations (its phases j >= 1, :meth:`AnytimeRegrasp.fallback`, not an action here).
 
-Costs: ``regrasps`` and ``work`` (assignments + min-conflicts steps, DESIGN §5) only; the
-adapter turns them into rewards with :func:`~assemblyzoo.envs.chair.assembly_core.cost_terms`.
+Costs: ``regrasps`` and ``work`` (assignments + min-conflicts steps, docs/chair-cell.md#work-counts)
+only; the adapter turns them into rewards with
+:func:`~assemblyzoo.envs.chair.assembly_core.cost_terms`.
 """
 
 from __future__ import annotations

@@ -75,8 +75,9 @@ class ChairAnytimeEnv(gymnasium.Env):
     then [regrasps / T, work / budget, improvements / T, step / max_steps]. The action mask
     (STOP and every constraint whose neighbourhood still grows; int8, ``1 + choice_slots``)
     is ``info["action_mask"]`` and, as booleans for sb3-contrib, ``action_masks()``; with
-    ``dict_observation=True`` the observation is DESIGN §6's ``Dict(observation=...,
-    action_mask=Box(0, 1, (1 + choice_slots,), int8))`` instead.
+    ``dict_observation=True`` the observation is the ``Dict(observation=...,
+    action_mask=Box(0, 1, (1 + choice_slots,), int8))`` of docs/envs.md#observations-and-masks
+    instead.
 
     ## Rewards
     ``reward_regrasp`` = -regrasp_weight x (change in the plan's regrasps),

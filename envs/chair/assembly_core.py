@@ -8,8 +8,8 @@ the robot holding the assembly regrasps, or transfers it through one alternative
 ``ChairAnytime-v0``'s core, seed A Alg. 1 with its choice of combination handed to a caller,
 is :class:`assemblyzoo.envs.chair.anytime_core.AnytimeCore`.
 
-Costs (both cores): ``regrasps`` and ``work`` (assignments + min-conflicts steps, DESIGN §5)
-only; the adapters turn them into rewards with :func:`cost_terms`.
+Costs (both cores): ``regrasps`` and ``work`` (assignments + min-conflicts steps,
+docs/chair-cell.md#work-counts) only; the adapters turn them into rewards with :func:`cost_terms`.
 """
 
 from __future__ import annotations

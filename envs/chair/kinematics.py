@@ -1,7 +1,7 @@
 """KUKA youBot kinematics: forward, analytic 5-DOF arm inverse, base-sampled whole-body IK.
 
 Seed A §III samples robot configurations (base pose and arm joints) grasping each part; the
-youBot (DESIGN §4, assets/robots/youbot/youbot.xml) has a planar base (x, y, yaw) and a
+youBot (docs/scenes.md#youbot, assets/robots/youbot/youbot.xml) has a planar base (x, y, yaw) and a
 5-DOF arm whose joints 2-4 pitch in one vertical plane through joint 1's axis. A gripper pose
 is reachable only if its approach axis lies in that plane, so the base is placed behind the
 target along the approach direction (any azimuth for a vertical approach) and the arm solves

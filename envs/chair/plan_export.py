@@ -1,4 +1,4 @@
-"""Exported grasp plans (DESIGN §8): JSON with each operation's full MJCF scene.
+"""Exported grasp plans (docs/formats.md#plan-file): JSON with each operation's full MJCF scene.
 
 For every operation: its inputs, a self-contained MJCF (cell, racks, obstacles, every part as
 a static body at its pose during the operation, the youBots, and a ``plan`` keyframe with the
@@ -60,7 +60,8 @@ def _robot_joints(k: int, config: NDArray[np.float64] | None, slot: int, n: int
 
 def export_plan(problem: GraspProblem, plan: NDArray[np.int64], n_robots: int,
                 extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The JSON-ready plan of DESIGN §8 for ``plan`` (one value index per CSP variable)."""
+    """The JSON-ready plan of docs/formats.md#plan-file for ``plan`` (one value index per CSP
+    variable)."""
     task, csp = problem.task, problem.csp
     plan = np.asarray(plan, dtype=np.int64)
     robots = assign_robots(problem, plan, n_robots)

@@ -2,9 +2,9 @@
 
 Four KUKA youBots (five for Grid, whose cells need five robots) on planar base joints, the
 task's plates as mocap bodies ``part_<name>`` (moved to each operation's poses without
-recompiling), racks and obstacles as static boxes (DESIGN §4). Collision bitmasks come from
-:mod:`assemblyzoo.envs.collision`; a youBot base does not collide with the floor it drives on,
-and a youBot's non-adjacent links collide with each other (self-collision, issue 17).
+recompiling), racks and obstacles as static boxes (docs/scenes.md#chair-scene). Collision bitmasks
+come from :mod:`assemblyzoo.envs.collision`; a youBot base does not collide with the floor it drives
+on, and a youBot's non-adjacent links collide with each other (self-collision, issue 17).
 """
 
 from __future__ import annotations

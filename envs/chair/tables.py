@@ -131,7 +131,7 @@ def pair_table(scene: ChairScene, query: CollisionQuery, op_index: int, vi: Vari
 def compute_precompute(task: cg.AssemblyTask, params: SamplingParams,
                        progress: bool = False) -> Precompute:
     """Sample every variable's values and build every collision table (no cache)."""
-    from tqdm import tqdm
+    from assemblyzoo.progress import progress_bar
 
     t0 = time.perf_counter()
     n_robots = max(2, max(o.n_robots for o in task.operations))
@@ -149,7 +149,7 @@ def compute_precompute(task: cg.AssemblyTask, params: SamplingParams,
     pairs, tables, checks = [], [], 0
     todo = [(i, j) for i in range(len(values)) for j in range(i + 1, len(values))
             if var_op[i] == var_op[j]]
-    for i, j in tqdm(todo, disable=not progress, desc=f"{task.name} collision tables"):
+    for i, j in progress_bar(todo, enabled=progress, desc=f"{task.name} collision tables"):
         table, n = pair_table(scene, query, var_op[i], values[i], values[j], spheres[i],
                               spheres[j])
         pairs.append((i, j))

@@ -2,8 +2,8 @@
 
 A city is the holes skipped in one failure, or a group of holes relegated from the overlap
 region, split so that it stays on one rib or spar bay, needs one tool and holds at most
-``max_city_holes`` holes (DESIGN §3; seed B reports cities of 2 to 16 holes). Its centroid is
-the mean of its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3).
+``max_city_holes`` holes (docs/wing-cell.md#cities; seed B reports cities of 2 to 16 holes). Its
+centroid is the mean of its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3).
 """
 
 from __future__ import annotations

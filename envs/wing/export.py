@@ -1,4 +1,5 @@
-"""The exported wing schedule file (DESIGN §8) and an independent checker of such files.
+"""The exported wing schedule file (docs/formats.md#schedule-file) and an independent checker of
+such files.
 
 Format ``assemblyzoo.wing_schedule/2`` (JSON; strict: no NaN or infinity, null where a value
 is undefined):
@@ -63,7 +64,7 @@ def _num(v: float) -> float | None:
 
 def schedule_to_dict(plan: NominalPlan, sched: WingSchedule, meta: dict[str, Any] | None = None
                      ) -> dict[str, Any]:
-    """The schedule file of DESIGN §8 for ``sched`` (module docstring)."""
+    """The schedule file of docs/formats.md#schedule-file for ``sched`` (module docstring)."""
     cell = plan.cell
     index = {int(h): i for i, h in enumerate(cell.hole_id)}
     tasks = [{"id": int(h), "x": float(cell.x[i]), "y": float(cell.y[i]), "radius": 0.0,

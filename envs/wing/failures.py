@@ -1,11 +1,11 @@
 """Robot failure profiles and their seeded sampler (seed B Tables 3.1, 4.1 and 5.1).
 
 Per robot, the first occurrence, the recurrence and the repair time are normal draws from the
-robot's profile (seed B §3.4.1). DESIGN §3 DECISIONS: the first occurrence and the recurrence
-are drawn once per robot and the repair time once per failure ("duration was randomized for
-each failure"); recurrence counts working time after the previous repair; every draw is clipped
-at 60 s. Profile set ``ch4-k`` assigns each robot a profile drawn uniformly from Profiles 1..k of
-Table 4.1 (seed B §4.3.1); ``ch5-1`` / ``ch5-2`` are Table 5.1's two profiles.
+robot's profile (seed B §3.4.1). DECISIONS (docs/wing-cell.md#failures): the first occurrence and
+the recurrence are drawn once per robot and the repair time once per failure ("duration was
+randomized for each failure"); recurrence counts working time after the previous repair; every draw
+is clipped at 60 s. Profile set ``ch4-k`` assigns each robot a profile drawn uniformly from Profiles
+1..k of Table 4.1 (seed B §4.3.1); ``ch5-1`` / ``ch5-2`` are Table 5.1's two profiles.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 
 from assemblyzoo.envs.wing.types import FailureInstance
 
-MIN_DRAW = 60.0  # s, every draw is clipped here (DESIGN §3)
+MIN_DRAW = 60.0  # s, every draw is clipped here (docs/wing-cell.md#failures)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,8 +1,8 @@
 """The mock wing of seed B §3.4 (Fig. 3.8) and its conditions of assembly (COA 1-5).
 
-DESIGN §3: 15 ribs at 2 ft spacing (rib k at x = 2(k - 1) ft); front spar on y = 0, rear spar
-on y = c(x), middle spar on y = c(x)/2, with the chord c tapering linearly from rib 1 to rib 15
-and c_k = n_k * 1.25 in; rib k's holes at y = c_k (j + 0.5) / n_k; each spar has 19 holes per
+docs/wing-cell.md#geometry: 15 ribs at 2 ft spacing (rib k at x = 2(k - 1) ft); front spar on y = 0,
+rear spar on y = c(x), middle spar on y = c(x)/2, with the chord c tapering linearly from rib 1 to
+rib 15 and c_k = n_k * 1.25 in; rib k's holes at y = c_k (j + 0.5) / n_k; each spar has 19 holes per
 bay, evenly spaced in x. Service time (travel included): 30 - 0.5 (k - 1) s on rib k, and a spar
 bay between ribs k and k + 1 takes rib k's time. Total 57 640 s for the full wing.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from assemblyzoo.columns import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
 from assemblyzoo.envs.wing.types import Robot, WingCell
 
 RIB_HOLES: tuple[int, ...] = (109, 107, 105, 101, 99, 95, 93, 91, 87, 85, 83, 79, 77, 73, 71)
@@ -20,7 +21,7 @@ SPAR_HOLES_PER_BAY = 19  # 266 = 14 x 19 per spar
 SPARS: tuple[str, ...] = ("front", "middle", "rear")
 HOLE_PITCH_IN = 1.25  # rib hole pitch (in): c_k = n_k * 1.25 in
 
-#: DESIGN §3 robot layout: bases at x = 7 and 21 ft, 3 ft outside the nearest spar.
+#: Robot layout (docs/wing-cell.md#robots): bases at x = 7 and 21 ft, 3 ft outside the nearest spar.
 BASE_X: tuple[float, ...] = (7.0, 21.0)
 BASE_STANDOFF = 3.0  # ft outside the front / rear spar
 REACH = 12.7  # ft: the IRB-120's 0.58 m at 15 % scale
@@ -32,12 +33,13 @@ SPAR_TOOL = {"front": 0, "rear": 1, "middle": 2}
 RIB_TOOL = {1: 3, 0: 1}  # keyed by k % 2
 
 #: Tool layouts (seed B Fig. 5.3 colours the wing by tool, but the figure is not in the text;
-#: §5.5.1's "each task requires only one tool" hints at large tool zones), DESIGN §3:
+#: §5.5.1's "each task requires only one tool" hints at large tool zones),
+#: docs/wing-cell.md#tool-layouts:
 #: - ``element``: per structural element (``SPAR_TOOL``, ``RIB_TOOL``);
 #: - ``bands``: four spanwise bands of equal width, 7/16 at the root to 1/4 at the tip;
 #: - ``work``: four spanwise bands of equal drilling work (service time), root to tip.
 #: A hole on a band edge belongs to the outer band; cities are split where the tool changes.
-TOOL_LAYOUTS: tuple[str, ...] = ("element", "bands", "work")
+#: (The names live in ``assemblyzoo.columns``, which the CLI reads without importing envs.)
 #: DECISION: the default layout is the one whose Table 5.4 baseline distribution is closest
 #: to the thesis's (min / mean / max 40.2 / 58.4 / 78.6 % on ch5-1, 34.0 / 55.7 / 76.7 % on
 #: ch5-2): the sum over both profiles of |ours - thesis| over min, mean and max, measured with
@@ -45,14 +47,13 @@ TOOL_LAYOUTS: tuple[str, ...] = ("element", "bands", "work")
 #: 0.25): element 93.6 points (baseline means 40.5 / 40.5 %), bands 22.5 (54.9 / 57.5 %),
 #: work 21.1 (55.2 / 57.8 %). Per element, a failure's skipped run crosses elements, so most
 #: leftover cities need a tool change (16.5 per case in the baseline against 8.6 with work).
-DEFAULT_TOOL_LAYOUT = "work"
 N_TOOL_BANDS = 4
 
-#: Conditions of assembly (DESIGN §3 DECISION): the components missing in each COA, as
-#: element names. COA 2 misses one rib (seed B footnote 3: a missing rib made the greedy robots
-#: converge): rib07 (x = 12 ft), which lies on the boundary between the robot pairs of the fair
-#: partitions — there its absence helps the greedy (``greedy.py`` says why); each further COA
-#: misses more.
+#: Conditions of assembly (DECISION, docs/wing-cell.md#conditions-of-assembly): the components
+#: missing in each COA, as element names. COA 2 misses one rib (seed B footnote 3: a missing rib
+#: made the greedy robots converge): rib07 (x = 12 ft), which lies on the boundary between the robot
+#: pairs of the fair partitions — there its absence helps the greedy (``greedy.py`` says why); each
+#: further COA misses more.
 COA_MISSING: dict[int, tuple[str, ...]] = {
     1: (),
     2: ("rib07",),
@@ -90,7 +91,7 @@ def element_names() -> tuple[str, ...]:
 
 
 def default_robots() -> tuple[Robot, ...]:
-    """r_b1, r_t1, r_b2, r_t2 (seed B §3.3.2 order), bases per DESIGN §3."""
+    """r_b1, r_t1, r_b2, r_t2 (seed B §3.3.2 order), bases per docs/wing-cell.md#robots."""
     robots = []
     for pair, bx in enumerate(BASE_X):
         robots.append(Robot(f"r_b{pair + 1}", (bx, -BASE_STANDOFF), REACH, "bottom", pair))

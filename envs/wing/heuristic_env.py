@@ -23,7 +23,7 @@ class WingHeuristicEnv(gymnasium.Env):
     seven characteristic variables (Table 5.3) and picks the heuristic SPIA schedules it with.
 
     ## Action Space
-    ``Discrete(32)``: the heuristic id (DESIGN §3).
+    ``Discrete(32)``: the heuristic id (docs/wing-cell.md#heuristic-ids).
 
     ## Observation Space
     ``Box(0, 1000, (7,), float32)``: the characteristic variables scaled by (3600 s, 28 ft,

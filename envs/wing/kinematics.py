@@ -1,8 +1,8 @@
 """IRB-120 kinematics: vectorised forward and analytic inverse kinematics, reach map.
 
-Kinematics of DESIGN §4 (the IRB-120 asset, assets/robots/irb120/irb120.xml): joint origins
-(0,0,0), (0,0,0.290), (0,0,0.270), (0,0,0.070), (0.302,0,0), (0.072,0,0), axes z, y, y, x, y, x,
-so joints 4-6 form a spherical wrist centred on joint 5. The inverse kinematics is closed
+Kinematics of docs/scenes.md#irb-120 (the IRB-120 asset, assets/robots/irb120/irb120.xml): joint
+origins (0,0,0), (0,0,0.290), (0,0,0.270), (0,0,0.070), (0.302,0,0), (0.072,0,0), axes z, y, y, x,
+y, x, so joints 4-6 form a spherical wrist centred on joint 5. The inverse kinematics is closed
 form: joint 1 from the wrist centre's azimuth (front or back), joints 2-3 from the planar
 two-link triangle (elbow up or down), joints 4-6 from an X-Y-X Euler decomposition (wrist flip),
 8 candidates per target; the valid candidate nearest to a reference configuration wins.
@@ -10,7 +10,7 @@ Poses are those of the ``tcp`` site (drill tip): its z axis is the tool axis. Le
 angles in rad, all in the robot base frame unless a base pose is given.
 
 The reach map (seed B §3.4: which holes each robot can drill, drill normal to the skin) is
-what the schedulers may use instead of the planar reach disc of DESIGN §3.
+what the schedulers may use instead of the planar reach disc of docs/wing-cell.md#robots.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 D1, A2, D3 = 0.290, 0.270, 0.070  # shoulder height, upper arm, elbow offset (m)
 A3, D6 = 0.302, 0.072  # forearm to wrist centre, wrist centre to flange (m)
 TOOL_LENGTH = 0.085  # flange to drill tip, the tcp site (m)
-#: DESIGN §4 joint limits (rad).
+#: Joint limits (rad), docs/scenes.md#irb-120.
 LOWER = np.deg2rad([-165.0, -110.0, -110.0, -160.0, -120.0, -400.0])
 UPPER = np.deg2rad([165.0, 110.0, 70.0, 160.0, 120.0, 400.0])
 #: Reference configuration the IK stays near: the drill pointing down in front of the base.
@@ -206,6 +206,6 @@ def reach_map(holes: NDArray[np.float64], bases: NDArray[np.float64],
     """(R, N): robot ``k`` (base (3,) in ``bases``, yaw in ``yaws``) drills hole ``j`` (world m).
 
     Seed B §3.4: a hole is reachable when the drill can stand normal to the skin (tool axis
-    down) with its tip on the hole, within the joint limits of DESIGN §4.
+    down) with its tip on the hole, within the joint limits of docs/scenes.md#irb-120.
     """
     return np.stack([drill_ik(holes, b, float(y))[1] for b, y in zip(bases, yaws, strict=True)])

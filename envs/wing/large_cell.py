@@ -1,9 +1,9 @@
 """Generated wings larger than seed B's mock wing (issue 9: "more than 10 robots on a
 full-size wing", seed B §6).
 
-A generated wing repeats the mock wing's layout (DESIGN §3) along the span: ``pairs`` opposing
-robot pairs, each with 14 ft of span (7 rib spacings of 2 ft), so the wing has ``7 pairs + 1``
-ribs and ``14 pairs`` ft of span. DECISIONS (seed B gives no larger wing):
+A generated wing repeats the mock wing's layout (docs/wing-cell.md#geometry) along the span:
+``pairs`` opposing robot pairs, each with 14 ft of span (7 rib spacings of 2 ft), so the wing has
+``7 pairs + 1`` ribs and ``14 pairs`` ft of span. DECISIONS (seed B gives no larger wing):
 
 - the section is constant along the span: the mock wing's mean rib (90.3 holes at 1.25 in
   pitch, a 9.4 ft chord), ``density x`` that hole count on every rib, spar bays

@@ -1,4 +1,5 @@
-"""The 3D collision monitor of seed B Appendix A over an exported wing schedule (DESIGN §8).
+"""The 3D collision monitor of seed B Appendix A over an exported wing schedule
+(docs/formats.md#schedule-file).
 
 Seed B's active collision avoidance (Appendix A.1.4) watched the robots' poses and checked
 safety envelopes for intersection. Here a schedule is checked twice:
@@ -263,9 +264,9 @@ def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
     distance = ArmDistance(query, scene.robots, distmax=1.0)
     iterator = times
     if progress:
-        from tqdm import tqdm
+        from assemblyzoo.progress import progress_bar
 
-        iterator = tqdm(times, desc="verify", unit="frame")
+        iterator = progress_bar(times, desc="verify", unit="frames")
     frames = FrameTargets(doc, scene, times, standoff)
     for i, t in enumerate(iterator):
         qpos, reached = frames.qpos(i)

@@ -2,9 +2,9 @@
 
 ``mujoco_reach_fn(cell)`` returns a ``planners.scheduling.base_placement.ReachFn``: robot k at a
 base (x, y) ft reaches hole j when the IRB-120 can hold its drill normal to the skin on it
-within its joint limits (envs/wing/kinematics.py), instead of the planar reach disc of DESIGN
-§3. Results are cached per (robot, base) because the placement search asks for the same 11
-candidate bases of each robot many times.
+within its joint limits (envs/wing/kinematics.py), instead of the planar reach disc of
+docs/wing-cell.md#robots. Results are cached per (robot, base) because the placement search asks for
+the same 11 candidate bases of each robot many times.
 """
 
 from __future__ import annotations

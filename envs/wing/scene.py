@@ -1,4 +1,5 @@
-"""The 15 % scale wing cell of seed B §3.4 (Figs. 3.8, 3.10) as a MuJoCo scene (DESIGN §4).
+"""The 15 % scale wing cell of seed B §3.4 (Figs. 3.8, 3.10) as a MuJoCo scene
+(docs/scenes.md#wing-scene).
 
 Four IRB-120s on pedestals around the mock wing, which stands on an aluminium T-frame; every
 hole of :func:`assemblyzoo.envs.wing.geometry.wing_cell` is a site ``hole_NNNN`` (the hole id),
@@ -176,7 +177,7 @@ def cell_reach_map(cell: WingCell, rail_offsets: NDArray[np.float64] | None = No
     """(R, n_holes) reach map of seed B §3.4: robot k drills hole j with the drill down.
 
     ``rail_offsets`` (R,) shifts each base along x (m, seed B Ch. 4). Compare with
-    ``cell.ability()``, the planar reach disc of DESIGN §3.
+    ``cell.ability()``, the planar reach disc of docs/wing-cell.md#robots.
     """
     pos, yaw = robot_bases(cell)
     if rail_offsets is not None:

@@ -316,10 +316,11 @@ def run_optimum(plan: NominalPlan, failures: FailureInstance, time_limit: float 
     tool-typed leftovers of seed B Ch. 5, hinted with the schedule of SPIA's best heuristic on
     the case (VBS), so its leftover stage is never longer than any SPIA heuristic's.
 
-    ``time_limit`` is wall-clock seconds for the oracle (DESIGN §5 allows wall-clock budgets
-    in CLI experiments; the schedule can depend on it). ``stats`` holds eq. 5.3 of the leftover
-    stage, the tool changes, the oracle's lower bound on the leftover makespan (s), its gap
-    and whether it proved the schedule optimal (1) or not (0).
+    ``time_limit`` is wall-clock seconds for the oracle
+    (docs/architecture.md#work-counts-and-budgets allows wall-clock budgets in CLI experiments; the
+    schedule can depend on it). ``stats`` holds eq. 5.3 of the leftover stage, the tool changes, the
+    oracle's lower bound on the leftover makespan (s), its gap and whether it proved the schedule
+    optimal (1) or not (0).
     """
     from assemblyzoo.envs.wing.spia_case import case_from_failures, efficiency_eq_5_3
     from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS

@@ -4,9 +4,9 @@ A case is the leftover stage of one two-stage execution (seed B §5.5.1): the no
 Ch. 3 runs with failures drawn from Table 5.1 (``ch5-1``, ``ch5-2``) and the holes skipped in
 each failure become tasks — groups of holes on one rib or spar bay, hence of one tool. Each
 robot ends the nominal stage with the tool of the last hole it drilled (``current_tool``, what
-d1 = 1 starts from). DECISION (DESIGN §3, §5.3.1 "the tool the robot starts with, determined by
-either its current tool or the first tool it selects"): the first leftover tool is a free
-choice, for SPIA and the baseline alike — no tool change is charged before a robot's first
+d1 = 1 starts from). DECISION (docs/wing-cell.md#tools; seed B §5.3.1 "the tool the robot starts
+with, determined by either its current tool or the first tool it selects"): the first leftover tool
+is a free choice, for SPIA and the baseline alike — no tool change is charged before a robot's first
 leftover task. Efficiency is eq. 5.3 with n*_ts = max(0, n_l - m) (``ideal_tool_changes``, the
 same rule), over the leftover stage, each robot's t_tasks,j + t_ts n_ts,j being its leftover
 makespan (tasks, waits and tool changes).

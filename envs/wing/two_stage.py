@@ -8,7 +8,7 @@ partitions (§3.3.1, planners/scheduling/leftover.py) and re-balanced by the mar
 (§3.3.2), starting once every robot has finished the nominal stage; no failures occur in the
 leftover stage (§3.4.2).
 
-DECISIONS where seed B is silent (see also DESIGN §3):
+DECISIONS where seed B is silent (see also docs/decisions.md#wing-cell):
 
 - The overlap region between pairs i and i + 1 is the band of ``overlap_width`` ft centred on
   their boundary in the fair partitions of the whole COA. Its bottom-side holes extend the

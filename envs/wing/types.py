@@ -1,6 +1,6 @@
 """Frozen data of the wing cell (seed B §3.4): holes, robots, failure instances.
 
-Units: full-scale feet and seconds, as in every planner (DESIGN §3).
+Units: full-scale feet and seconds, as in every planner (docs/wing-cell.md#units).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Pictures and replays of the wing cell (seed B Figs. 3.8, 3.10) from exported schedules.
 
-An exported schedule (DESIGN §8) gives each robot an ordered ``timeline`` of intervals
-(task | wait | tool_change | repair) with the end-effector centre (x, y) in full-scale ft, or
-null x / y when the robot is pulled out. At time t each arm is driven by IK to its current
+An exported schedule (docs/formats.md#schedule-file) gives each robot an ordered ``timeline`` of
+intervals (task | wait | tool_change | repair) with the end-effector centre (x, y) in full-scale ft,
+or null x / y when the robot is pulled out. At time t each arm is driven by IK to its current
 interval's (x, y) with the drill normal to the skin; a pulled-out or finished robot parks.
 """
 

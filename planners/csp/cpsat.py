@@ -1,4 +1,5 @@
-"""Exact minimum-regrasp oracle with OR-Tools CP-SAT (DESIGN §5; seed A §IV-C optimality).
+"""Exact minimum-regrasp oracle with OR-Tools CP-SAT (docs/chair-cell.md#cp-sat-oracle; seed A
+§IV-C optimality).
 
 Model: one integer variable per CSP variable over its unary-allowed values; one
 ``add_allowed_assignments`` table per collision constraint (pairwise tables); per CSP

@@ -206,7 +206,7 @@ def regrasp_count(csp: CSP, assignment: Assignment) -> int:
 
 @dataclass(slots=True)
 class SearchStats:
-    """Work counters of a CSP search (DESIGN §5: budgets in counts).
+    """Work counters of a CSP search (docs/architecture.md#work-counts-and-budgets).
 
     ``assignments``: values tried by backtracking; ``checks``: constraint (row) checks;
     ``backtracks``: undone assignments; ``steps``: min-conflicts repairs; ``calls``: local

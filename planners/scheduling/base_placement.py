@@ -3,9 +3,9 @@
 
 Seed B §4.4 modifies Alg. 1 "to accept robot base locations as an input from which the ability
 matrix A is constructed": ``hole_ability`` builds the per-hole reach mask from base positions
-(planar reach disc, DESIGN §3, or any reach map given as a callable, e.g. the MuJoCo / IK reach
-map of envs/wing/kinematics.py), ``city_ability`` lifts it to cities (a robot can take a city
-when it reaches every hole of it) and ``market_from_bases`` builds the market.
+(planar reach disc, docs/wing-cell.md#robots, or any reach map given as a callable, e.g. the MuJoCo
+/ IK reach map of envs/wing/kinematics.py), ``city_ability`` lifts it to cities (a robot can take a
+city when it reaches every hole of it) and ``market_from_bases`` builds the market.
 
 §4.4.1 searches every combination of candidate placements along x (11 per robot, 11^4
 combinations) and keeps the one of highest efficiency. ``exhaustive_placement_search`` is the
@@ -182,7 +182,7 @@ class AbilityMemo:
 
 @dataclass(slots=True)
 class PlacementStats:
-    """Work of one placement search (DESIGN §5)."""
+    """Work of one placement search (docs/architecture.md#work-counts-and-budgets)."""
 
     combinations: int = 0  # combinations of candidates in the search space
     distinct: int = 0  # distinct ability matrices among them

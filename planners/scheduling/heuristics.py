@@ -1,4 +1,4 @@
-"""The 32 SPIA heuristics of seed B Table 5.2 and their ids (DESIGN §3).
+"""The 32 SPIA heuristics of seed B Table 5.2 and their ids (docs/wing-cell.md#heuristic-ids).
 
 A heuristic is [b1, b2, b3, b4], one category per decision variable:
 

@@ -3,19 +3,19 @@
 ``relaxed_bound`` is the optimal assignment of a ``SpiaProblem``'s tasks to the robots that
 reach them (ability), with tool changes counted and the separation rule ignored: robot j's
 load is its service time plus t_ts for every tool it uses beyond its first (the first
-leftover tool is free, DESIGN §3), and the makespan of eq. 5.1 is the largest load. Every
-schedule of the case that keeps separation is also an assignment with at least these loads
+leftover tool is free, docs/wing-cell.md#tools), and the makespan of eq. 5.1 is the largest load.
+Every schedule of the case that keeps separation is also an assignment with at least these loads
 (waits only add time), so the proven optimum of this model bounds the makespan of any method
 from below and eq. 5.3's efficiency from above.
 
 ``leftover_optimum`` solves the case itself (the model is in ``leftover_oracle_model``): task
 orders per robot with 420 s sequence-dependent tool changes, reach, and the separation rule,
 minimising eq. 5.1's makespan (the last end minus t0 over all robots, waits and tool changes
-included). DECISION (DESIGN §3, as SPIA's waits and tool changes): a robot that is not drilling
-— waiting, changing its tool, idle before its first or after its last task — is pulled out of
-the cell and occupies nothing, so only task intervals carry positions and separation is the
-rule "two tasks closer than the threshold (centroid distance minus both radii) never run at the
-same time on two robots". A robot's tool change is drawn right before the task that needs the
+included). DECISION (docs/decisions.md#spia-and-tools, as SPIA's waits and tool changes): a robot
+that is not drilling — waiting, changing its tool, idle before its first or after its last task — is
+pulled out of the cell and occupies nothing, so only task intervals carry positions and separation
+is the rule "two tasks closer than the threshold (centroid distance minus both radii) never run at
+the same time on two robots". A robot's tool change is drawn right before the task that needs the
 new tool, its waits fill the other gaps. The robots' installed tools do not enter: the first
 leftover tool is free. DECISION: the makespan is the only objective; tool changes are those of
 the schedule found, not minimised further (eq. 5.3 depends on the makespan alone).

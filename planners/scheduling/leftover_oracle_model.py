@@ -9,8 +9,8 @@ t0. Variables and constraints:
 - robot j's tasks form a path through ``add_circuit`` over a depot node and the tasks it
   reaches (a task's self-loop is ``not p_kj``, the depot's self-loop an idle robot); an arc
   k -> l forces s_l >= s_k + d_k + t_tc [tool_k != tool_l]: the sequence-dependent tool
-  change, and the depot -> k arc charges nothing (the first leftover tool is free, DESIGN §3,
-  whatever the installed tool);
+  change, and the depot -> k arc charges nothing (the first leftover tool is free,
+  docs/wing-cell.md#tools, whatever the installed tool);
 - separation: two tasks whose worst-case distance (centroid distance minus both radii) is
   below the threshold never run at the same time — ``add_no_overlap`` on their mandatory
   intervals, over the cliques of a greedy edge-clique cover of the conflict graph (each

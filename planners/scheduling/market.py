@@ -38,7 +38,7 @@ class Market:
 
 @dataclass(slots=True)
 class MarketStats:
-    """Work counted by the optimiser (DESIGN §5)."""
+    """Work counted by the optimiser (docs/architecture.md#work-counts-and-budgets)."""
 
     calls: int = 0  # runs of Algorithm 1
     sales: int = 0

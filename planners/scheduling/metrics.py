@@ -34,8 +34,8 @@ def ideal_tool_changes(required_tools: ArrayLike, n_robots: int) -> int:
     """n*_ts of seed B eq. 5.2: n_l - n_c, the tool types required beyond those the robots
     can start with.
 
-    DECISION (DESIGN §3): a robot's first leftover tool is a free choice, for SPIA (Alg. 2
-    line 7 charges no tool change for the initial layer) and the baseline alike, so the
+    DECISION (docs/wing-cell.md#tools): a robot's first leftover tool is a free choice, for SPIA
+    (Alg. 2 line 7 charges no tool change for the initial layer) and the baseline alike, so the
     robots can start with n_c = min(m, n_l) different tools and n*_ts = max(0, n_l - m), a
     lower bound on the tool changes of any schedule (efficiency <= 1 holds).
     ``n_robots`` counts the robots that reach at least one task.

@@ -40,7 +40,7 @@ MAX_DECISIONS_PER_TASK = 200  # the round limit of ``spia.spia``, per task
 
 @dataclass(frozen=True, slots=True)
 class RolloutParams:
-    """How the rollout searches (seed B heuristic ids, DESIGN §3)."""
+    """How the rollout searches (seed B heuristic ids, docs/wing-cell.md#heuristic-ids)."""
 
     base: int = 5
     """the base heuristic, played by every completion (default: id 5, the SBS of ch5-1 on

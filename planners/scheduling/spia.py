@@ -369,7 +369,8 @@ def result_of(auction: SpiaAuction) -> SpiaResult:
 
 
 def spia(problem: SpiaProblem, heuristic_id: int, max_rounds: int | None = None) -> SpiaResult:
-    """Algorithm 2 with heuristic ``heuristic_id`` for every round (DESIGN §3 ids)."""
+    """Algorithm 2 with heuristic ``heuristic_id`` for every round (ids of
+    docs/wing-cell.md#heuristic-ids)."""
     heuristic = Heuristic.from_id(heuristic_id)
     auction = SpiaAuction(problem)
     limit = max_rounds if max_rounds is not None else 200 * (len(problem.service_time) + 1)

@@ -1,4 +1,5 @@
-"""Execution backends (DESIGN §1 ``training/``): where the independent tasks of a job run.
+"""Execution backends (``training/``, docs/architecture.md#layout): where the independent tasks of a
+job run.
 
 A backend maps a picklable function over a list of argument tuples and yields
 ``(index, result)`` pairs *as each task finishes* (completion order, not submission order), so

@@ -1,4 +1,4 @@
-"""The SPIA dataset pipeline on any backend (issue 15 item 1, DESIGN §8).
+"""The SPIA dataset pipeline on any backend (issue 15 item 1, docs/formats.md#datasets).
 
 The rows are ``spia_dataset``'s (``_chunk`` -> ``case_row``), one backend task per chunk of
 cases. With ``out``, the run keeps ``<out>.parts/``: ``manifest.json`` first (``parts``: the

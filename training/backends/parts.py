@@ -1,4 +1,4 @@
-"""Manifest and part files of a resumable job (issue 15 item 1, DESIGN §8).
+"""Manifest and part files of a resumable job (issue 15 item 1, docs/formats.md#manifest-and-parts).
 
 A resumable job keeps a folder: ``manifest.json`` written first (the parameters the results
 depend on, the parts' format and version, the package version, and the git commit of a

@@ -1,4 +1,5 @@
-"""The Ray backend: Ray core tasks (not RLlib, DESIGN §2), retried when their worker dies.
+"""The Ray backend: Ray core tasks (not RLlib, docs/architecture.md#dependencies), retried when
+their worker dies.
 
 With ``address`` None a local cluster of ``num_cpus`` CPUs is started (and shut down again by
 ``close``); otherwise the backend joins the running cluster at ``address`` ("auto" or

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
+
+from assemblyzoo.progress import progress_bar
 
 PAPER = {"runs": 20, "optimal_runs": 17, "optimum_regrasps": 1, "all_regrasps_seconds": 4.0,
          "naive": "over the one-hour limit in 5 of 5 runs"}
@@ -169,7 +170,7 @@ def run_benchmark(args: ChairBenchArgs, progress: bool = False) -> dict[str, Any
     cp = cpsat_min_regrasps(problem.csp, time_limit=120, workers=1)
     warm_up()  # numba's kernels compiled before the first timed run, not inside it
     runs = []
-    for s in tqdm(range(args.seed, args.seed + args.runs), disable=not progress,
+    for s in progress_bar(range(args.seed, args.seed + args.runs), enabled=progress,
                   desc="chair Alg. 1 runs"):
         runs.append(run_alg1(problem.csp, s, args.budget, args.time_limit, args.method))
     finals = [c[-1]["regrasps"] for c in runs]

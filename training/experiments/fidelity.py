@@ -62,12 +62,23 @@ def profile_tables(frame: pd.DataFrame, profile: str, seed: int, tool_layout: st
     }
 
 
+def _profile_task(task: tuple[pd.DataFrame, str, int, str, int, int]) -> dict[str, Any]:
+    return profile_tables(*task)
+
+
 def fidelity_tables(frames: dict[str, pd.DataFrame], seed: int, tool_layout: str,
-                    decomposition_cases: int = 200, ceiling_cases: int = 100
-                    ) -> dict[str, Any]:
-    """``profile_tables`` of every profile's frame, and the paragraphs explaining them."""
-    per = {p: profile_tables(f, p, seed, tool_layout, decomposition_cases, ceiling_cases)
-           for p, f in frames.items()}
+                    decomposition_cases: int = 200, ceiling_cases: int = 100,
+                    backend: Any = None) -> dict[str, Any]:
+    """``profile_tables`` of every profile's frame, one task per profile on ``backend``
+    (default: this process), and the paragraphs explaining them."""
+    from assemblyzoo.training.backends import LocalBackend
+
+    backend = backend or LocalBackend(1)
+    names = list(frames)
+    tasks = [(frames[p], p, seed, tool_layout, decomposition_cases, ceiling_cases)
+             for p in names]
+    done = dict(backend.imap_unordered(_profile_task, tasks))
+    per = {p: done[i] for i, p in enumerate(names)}
     return {"profiles": per, "why": why_we_differ(per)}
 
 

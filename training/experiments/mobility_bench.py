@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
+from assemblyzoo.progress import progress_bar
 from assemblyzoo.seeding import child_sequences
 
 METHODS = ("baseline", "placement", "citysplit", "citysplit_one_rail", "citysplit_all",
@@ -196,7 +196,7 @@ def run_benchmark(args: MobilityBenchArgs, progress: bool = False) -> dict[str, 
     t_start = time.perf_counter()
     seqs = child_sequences(seed, len(coas) * len(profiles))
     n_low = max(1, int(round(bottom * cases)))
-    bar = tqdm(total=n_low * len(profiles) * len(coas), disable=not progress, desc="mobility")
+    bar = progress_bar(total=n_low * len(profiles) * len(coas), enabled=progress, desc="mobility")
     per_coa: dict[str, Any] = {}
     example: dict = {}
     for ci, coa in enumerate(coas):

@@ -9,17 +9,27 @@ base. On every held-out case: the Table 5.4 baseline, the SBS, the VBS (per-case
 32), the fortified one-step rollout with the SBS as base (``planners/scheduling/rollout.py``),
 and the learned policy; on the first ``optimum_cases`` cases also the CP-SAT optimum of the
 case (``leftover_oracle``) when it is available. ``closed_gap_vs_vbs`` is
-(method - SBS) / (VBS - SBS) on mean efficiency; times are per case, in this process.
+(method - SBS) / (VBS - SBS) on mean efficiency; times are per case, on one core.
+
+Every phase runs on a ``training.backends`` backend: the SBS efficiencies and each DAgger
+iteration's labels (``training/per_decision_train.py``, the same policy whatever the workers),
+the learning curve, the MaskablePPO trainings (one task per profile, torch on one thread) and
+the held-out cases (``chunk`` per task). ``run_profiles`` runs several profiles' benches with
+their phases side by side (the main job's two profiles); results are put back in case order,
+so no number depends on the backend or the number of workers.
 """
 
 from __future__ import annotations
 
+import io
 import time
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
+
+from assemblyzoo.progress import progress_bar
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +55,24 @@ class PerDecisionArgs:
     rl_steps: int = 100_000
     """MaskablePPO timesteps on wing_auction_v0 (0: no learned_rl), warm-started from the
     DAgger policy (``training/per_decision_rl.py``)"""
+    chunk: int = 5
+    """cases per backend task (training labels and held-out cases)"""
+
+    def __post_init__(self) -> None:
+        for name in ("cases", "train_cases", "chunk"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+@dataclass(slots=True)
+class _Trained:
+    """One profile after its training phase (SBS, DAgger policy, curve)."""
+
+    sbs: int
+    policy_doc: dict[str, Any]
+    summary: dict[str, Any]
+    curve: list[dict[str, float]] = field(default_factory=list)
+    rl: dict[str, Any] | None = None
 
 
 def _efficiency(case: Any, result: Any) -> float:
@@ -53,119 +81,241 @@ def _efficiency(case: Any, result: Any) -> float:
     return efficiency_eq_5_3(case, result.makespan, result.tool_changes)
 
 
-def _summary(eff: list[float], ms: list[float]) -> dict[str, float]:
-    return {"efficiency_mean": float(np.mean(eff)), "efficiency_std": float(np.std(eff)),
-            "ms_per_case_median": float(np.median(ms)) if ms else None}  # type: ignore[dict-item]
+#: 95 % normal quantile of the intervals (the report's and the summary's)
+Z95 = 1.959964
 
 
-def run_benchmark(args: PerDecisionArgs, progress: bool = False) -> dict[str, Any]:
-    """The JSON-ready result (module docstring)."""
-    from assemblyzoo.envs.wing.spia_case import baseline_schedule, generate_case
-    from assemblyzoo.planners.scheduling.rollout import RolloutParams, rollout
-    from assemblyzoo.planners.scheduling.spia import spia
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy, dagger, spia_process
+def _summary(eff: list[float], ms: list[float]) -> dict[str, float | None]:
+    n = len(eff)
+    std = float(np.std(eff))
+    return {"efficiency_mean": float(np.mean(eff)), "efficiency_std": std,
+            "efficiency_ci95": Z95 * float(np.std(eff, ddof=1)) / n ** 0.5 if n > 1 else None,
+            "ms_per_case_median": float(np.median(ms)) if ms else None}
+
+
+def _held_case(args: PerDecisionArgs, c: int) -> Any:
+    from assemblyzoo.envs.wing.spia_case import generate_case
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
-    if args.cases < 1 or args.train_cases < 1:
-        raise ValueError("cases and train_cases must be >= 1")
-    train = [generate_case(args.profile, case_seed(args.seed, args.cases + c))
-             for c in range(args.train_cases)]
-    t0 = time.perf_counter()
-    train_eff = np.array([[_efficiency(c, spia(c.problem, k)) for k in range(32)]
-                          for c in train])
-    sbs = int(np.argmax(train_eff.mean(axis=0)))
-    held = [generate_case(args.profile, case_seed(args.seed, c)) for c in range(args.cases)]
-    curve: list[dict[str, float]] = []
-    curve_s = 0.0  # time spent scoring the curve, not training
+    return generate_case(args.profile, case_seed(args.seed, c))
 
-    def score(it: int, n_rows: int) -> None:
-        nonlocal curve_s
+
+def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]) -> list[float]:
+    """Held-out efficiencies of cases LO..HI-1 under a DAgger iterate (the learning curve)."""
+    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+
+    args, doc, lo, hi = task
+    policy = PerDecisionPolicy.from_dict(doc)
+    return [_efficiency(case, policy.play(case.problem)[0])
+            for case in (_held_case(args, c) for c in range(lo, hi))]
+
+
+def _load_model(data: bytes | None) -> Any:
+    if data is None:
+        return None
+    from sb3_contrib import MaskablePPO
+
+    return MaskablePPO.load(io.BytesIO(data), device="cpu")
+
+
+def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any]:
+    """MaskablePPO of one profile, warm-started from its DAgger policy, on one torch thread
+    (so that tasks side by side do not share cores); the models come back as SB3 zip bytes."""
+    import torch
+
+    from assemblyzoo.envs.wing.spia_case import generate_case
+    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.training.datasets.spia_dataset import case_seed
+    from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs
+    from assemblyzoo.training.per_decision_rl import train as train_rl
+
+    args, sbs, doc = task
+    torch.set_num_threads(1)
+    seeds = [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)]
+    model, cloned, summary = train_rl(
+        PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
+        seeds, PerDecisionPolicy.from_dict(doc), [generate_case(args.profile, s) for s in seeds],
+        base=sbs)
+
+    def zipped(m: Any) -> bytes | None:
+        if m is None:
+            return None
+        buf = io.BytesIO()
+        m.save(buf)
+        return buf.getvalue()
+
+    return {"model": zipped(model), "cloned": zipped(cloned), "summary": summary}
+
+
+def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, Any] | None,
+                                int, int]) -> list[dict[str, Any]]:
+    """Every method on held-out cases LO..HI-1: per case ``eff`` and ``ms`` by method, the
+    optimum's row on the first ``optimum_cases`` cases, and for case 0 the schedules of the
+    report's Gantt chart (``example``)."""
+    from assemblyzoo.envs.wing.spia_case import baseline_schedule
+    from assemblyzoo.planners.scheduling.rollout import RolloutParams, rollout
+    from assemblyzoo.planners.scheduling.spia import spia
+    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+
+    args, sbs, doc, rl, lo, hi = task
+    policy = PerDecisionPolicy.from_dict(doc)
+    rl_model, rl_cloned = None, None
+    if rl is not None:
+        import torch
+
+        from assemblyzoo.training.per_decision_rl import play as play_rl
+
+        torch.set_num_threads(1)
+        rl_model, rl_cloned = _load_model(rl["model"]), _load_model(rl["cloned"])
+    params = RolloutParams(base=sbs)
+    rows = []
+    for c in range(lo, hi):
+        case = _held_case(args, c)
+        p = case.problem
+        eff: dict[str, float] = {}
+        ms: dict[str, float] = {}
+
+        def timed(name: str, fn: Any, *fn_args: Any, _ms: dict[str, float] = ms) -> Any:
+            t = time.perf_counter()
+            out = fn(*fn_args)
+            _ms[name] = 1e3 * (time.perf_counter() - t)
+            return out
+
+        eff["baseline"] = timed("baseline", baseline_schedule, case).efficiency
+        results = {"sbs": timed("sbs", spia, p, sbs)}
+        all32 = timed("vbs", _all_fixed, case)
+        eff["vbs"] = max(all32)
+        results["rollout"] = timed("rollout", rollout, p, params).result
+        results["learned_il"] = timed("learned_il", policy.play, p)[0]
+        if rl_model is not None:
+            results["learned_rl"] = timed("learned_rl", play_rl, rl_model, case)[0]
+            if rl_cloned is not None:
+                eff["learned_rl_warm_start"] = _efficiency(case, play_rl(rl_cloned, case)[0])
+        eff.update({k: _efficiency(case, r) for k, r in results.items()})
+        row: dict[str, Any] = {"case": c, "eff": eff, "ms": ms}
+        if c == 0:
+            row["example"] = {"case": case, "vbs": spia(p, int(np.argmax(all32))),
+                              "vbs_heuristic": int(np.argmax(all32)), **results}
+        if c < args.optimum_cases:
+            opt = _optimum(case, args.optimum_limit, results, all32)
+            if c == 0:
+                row["example"]["optimum"] = opt["result"]
+            row["optimum"] = {k: v for k, v in opt.items() if k != "result"}
+            eff["optimum"], ms["optimum"] = opt["efficiency"], opt["ms"]
+        rows.append(row)
+    return rows
+
+
+def _all_fixed(case: Any) -> list[float]:
+    """Eq. 5.3 efficiency of every fixed heuristic on ``case`` (the VBS is their best)."""
+    from assemblyzoo.planners.scheduling.spia import spia
+
+    return [_efficiency(case, spia(case.problem, k)) for k in range(32)]
+
+
+def _chunks(n: int, size: int) -> list[tuple[int, int]]:
+    return [(lo, min(lo + size, n)) for lo in range(0, n, size)]
+
+
+def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
+    """The SBS and the DAgger policy on ``backend``, and the learning curve when asked."""
+    from assemblyzoo.training.per_decision_train import PerDecisionTrainArgs, train_per_decision
+
+    curve: list[dict[str, float]] = []
+    curve_s = [0.0]  # time spent scoring the curve, not training
+
+    def score(it: int, policy: Any, n_rows: int) -> None:
         if not args.curve:
             return
         t = time.perf_counter()
-        e = [_efficiency(c, policy.play(c.problem)[0]) for c in held]
+        doc = policy.to_dict()
+        tasks = [(args, doc, lo, hi) for lo, hi in _chunks(args.cases, args.chunk)]
+        done = dict(backend.imap_unordered(_curve_chunk, tasks))
+        e = [v for i in range(len(tasks)) for v in done[i]]
         curve.append({"iteration": it + 1, "rows": n_rows, "efficiency_mean": float(np.mean(e))})
-        curve_s += time.perf_counter() - t
+        curve_s[0] += time.perf_counter() - t
 
-    policy = PerDecisionPolicy(base=sbs)
-    policy, rows, added = dagger(spia_process([c.problem for c in train], base=sbs),
-                                 range(len(train)), policy, args.dagger_iterations, score)
-    train_s = time.perf_counter() - t0 - curve_s
-    rl_model, rl_cloned, rl_summary = None, None, None
-    if args.rl_steps > 0:
-        from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs
-        from assemblyzoo.training.per_decision_rl import train as train_rl
+    job = PerDecisionTrainArgs(profile=args.profile, cases=args.train_cases,
+                               first_case=args.cases, seed=args.seed,
+                               iterations=args.dagger_iterations, chunk=args.chunk)
+    with progress_bar(total=args.train_cases * (args.dagger_iterations + 1), enabled=progress,
+                      desc=f"per-decision {args.profile} labels", unit="cases") as bar:
+        policy, summary = train_per_decision(job, backend, progress=bar.update,
+                                             on_iteration=score)
+    summary["seconds"] -= curve_s[0]
+    return _Trained(summary["sbs_heuristic"], policy.to_dict(), summary, curve)
 
-        rl_model, rl_cloned, rl_summary = train_rl(
-            PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
-            [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)],
-            policy, train)
 
-    eff: dict[str, list[float]] = {k: [] for k in ("baseline", "sbs", "vbs", "rollout",
-                                                    "learned_il", "learned_rl",
-                                                    "learned_rl_warm_start", "optimum")}
-    ms: dict[str, list[float]] = {k: [] for k in eff}
-    oracle: list[dict[str, float]] = []
-    params = RolloutParams(base=sbs)
-    example: dict[str, Any] = {}
-    for c in tqdm(range(args.cases), disable=not progress, desc="held-out cases"):
-        case = held[c]
-        p = case.problem
-        t = time.perf_counter()
-        eff["baseline"].append(baseline_schedule(case).efficiency)
-        ms["baseline"].append(1e3 * (time.perf_counter() - t))
-        t = time.perf_counter()
-        res = spia(p, sbs)
-        ms["sbs"].append(1e3 * (time.perf_counter() - t))
-        eff["sbs"].append(_efficiency(case, res))
-        t = time.perf_counter()
-        all32 = [_efficiency(case, spia(p, k)) for k in range(32)]
-        ms["vbs"].append(1e3 * (time.perf_counter() - t))
-        eff["vbs"].append(max(all32))
-        t = time.perf_counter()
-        ro = rollout(p, params)
-        ms["rollout"].append(1e3 * (time.perf_counter() - t))
-        eff["rollout"].append(_efficiency(case, ro.result))
-        t = time.perf_counter()
-        learned, _ = policy.play(p)
-        ms["learned_il"].append(1e3 * (time.perf_counter() - t))
-        eff["learned_il"].append(_efficiency(case, learned))
-        results = {"sbs": res, "rollout": ro.result, "learned_il": learned}
-        if rl_model is not None:
-            from assemblyzoo.training.per_decision_rl import play as play_rl
+def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress: bool = False
+                 ) -> list[dict[str, Any]]:
+    """The JSON-ready result of each of ``runs`` (module docstring), their phases side by side
+    on ``backend`` (default: this process). Each result's ``_example`` holds the objects of
+    the report's Gantt chart (not JSON)."""
+    from assemblyzoo.training.backends import LocalBackend
 
-            t = time.perf_counter()
-            results["learned_rl"] = play_rl(rl_model, case)[0]
-            ms["learned_rl"].append(1e3 * (time.perf_counter() - t))
-            eff["learned_rl"].append(_efficiency(case, results["learned_rl"]))
-            if rl_cloned is not None:
-                eff["learned_rl_warm_start"].append(
-                    _efficiency(case, play_rl(rl_cloned, case)[0]))
-        if c == 0:
-            example = {"case": case, "vbs": spia(p, int(np.argmax(all32))),
-                       "vbs_heuristic": int(np.argmax(all32)), **results}
-        if c < args.optimum_cases:
-            oracle.append(_optimum(case, args.optimum_limit, results, all32))
-            eff["optimum"].append(oracle[-1]["efficiency"])
-            ms["optimum"].append(oracle[-1]["ms"])
-            if c == 0:
-                example["optimum"] = oracle[-1]["result"]
+    backend = backend or LocalBackend(1)
+    trained = [_train(a, backend, progress) for a in runs]
+    rl_runs = [i for i, a in enumerate(runs) if a.rl_steps > 0]
+    with progress_bar(total=len(rl_runs), enabled=progress, desc="per-decision MaskablePPO",
+                      unit="profiles") as bar:
+        for i, out in backend.imap_unordered(
+                _rl_task, [(runs[i], trained[i].sbs, trained[i].policy_doc) for i in rl_runs]):
+            trained[rl_runs[i]].rl = out
+            bar.update()
+    tasks = [(r, lo, hi) for r, a in enumerate(runs) for lo, hi in _chunks(a.cases, a.chunk)]
+    rows: dict[int, list[dict[str, Any]]] = {}
+    with progress_bar(total=sum(a.cases for a in runs), enabled=progress,
+                      desc="per-decision held-out cases", unit="cases") as bar:
+        items = [(runs[r], trained[r].sbs, trained[r].policy_doc, _models(trained[r].rl), lo, hi)
+                 for r, lo, hi in tasks]
+        for i, chunk in backend.imap_unordered(_held_out_chunk, items):
+            rows[i] = chunk
+            bar.update(len(chunk))
+    results = []
+    for r, (args, t) in enumerate(zip(runs, trained, strict=True)):
+        ordered = [row for i, (rr, _, _) in enumerate(tasks) if rr == r for row in rows[i]]
+        results.append(_result(args, t, ordered))
+    return results
+
+
+def _models(rl: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The SB3 zips of an ``_rl_task``'s result (what the held-out tasks need of it)."""
+    return None if rl is None else {k: rl[k] for k in ("model", "cloned")}
+
+
+def run_benchmark(args: PerDecisionArgs, progress: bool = False, backend: Any = None
+                  ) -> dict[str, Any]:
+    """The JSON-ready result of one profile (module docstring), on ``backend``."""
+    return run_profiles([args], backend, progress)[0]
+
+
+METHODS: tuple[str, ...] = ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl",
+                            "learned_rl_warm_start", "optimum")
+
+
+def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
+            ) -> dict[str, Any]:
+    eff = {k: [r["eff"][k] for r in rows if k in r["eff"]] for k in METHODS}
+    ms = {k: [r["ms"][k] for r in rows if k in r["ms"]] for k in METHODS}
+    oracle = [r["optimum"] for r in rows if "optimum" in r]
     methods: dict[str, Any] = {k: _summary(v, ms[k]) for k, v in eff.items() if v}
     methods.setdefault("learned_rl", None)  # None: --rl-steps 0
     mean = {k: v["efficiency_mean"] for k, v in methods.items() if v}
     spread = mean["vbs"] - mean["sbs"]
+    rl = trained.rl["summary"] if trained.rl is not None else None
     return {
-        "benchmark": "per-decision", "config": asdict(args), "sbs_heuristic": sbs,
+        "benchmark": "per-decision", "config": asdict(args), "sbs_heuristic": trained.sbs,
         "methods": methods,
         "closed_gap_vs_vbs": {k: (v - mean["sbs"]) / spread if spread > 0 else None
                               for k, v in mean.items()},
-        "optimum": _optimum_summary(oracle) if oracle else None,
-        "training": {"seconds": train_s, "rows": len(rows.y), "rows_per_iteration": added,
-                     "cases": args.train_cases, "rl": rl_summary},
+        "optimum": _optimum_summary(oracle, rows) if oracle else None,
+        "training": {"seconds": trained.summary["seconds"], "rows": trained.summary["rows"],
+                     "rows_per_iteration": trained.summary["rows_per_iteration"],
+                     "cases": args.train_cases, "rl": rl},
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
-        "learning_curve": curve,
+        "learning_curve": trained.curve,
         "efficiency_per_case": {k: [float(x) for x in v] for k, v in eff.items() if v},
-        "_example": example,  # objects for the report's Gantt chart; not written to JSON
+        "_example": next(r["example"] for r in rows if "example" in r),  # not written to JSON
     }
 
 
@@ -189,11 +339,19 @@ def _optimum(case: Any, limit: float, results: dict[str, Any], all32: list[float
             "result": opt}
 
 
-def _optimum_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    keys = rows[0]["gaps"].keys()
-    return {"cases": len(rows), "proven_fraction": float(np.mean([r["proven"] for r in rows])),
-            "gap_mean": float(np.mean([r["gaps"]["optimum"] for r in rows])),
-            "method_gap_mean": {k: float(np.mean([r["gaps"][k] for r in rows])) for k in keys}}
+def _optimum_summary(oracle: list[dict[str, Any]], rows: list[dict[str, Any]]
+                     ) -> dict[str, Any]:
+    """The optimum's cases: proven share, gaps to its bound, and every method's mean
+    efficiency on those same cases (``method_efficiency_mean``: the optimum's own row is a
+    mean over them only, so compare it with these, not with the means over every case)."""
+    keys = oracle[0]["gaps"].keys()
+    same = [r for r in rows if "optimum" in r]
+    return {"cases": len(oracle),
+            "proven_fraction": float(np.mean([r["proven"] for r in oracle])),
+            "gap_mean": float(np.mean([r["gaps"]["optimum"] for r in oracle])),
+            "method_gap_mean": {k: float(np.mean([r["gaps"][k] for r in oracle])) for k in keys},
+            "method_efficiency_mean": {k: float(np.mean([r["eff"][k] for r in same]))
+                                       for k in same[0]["eff"]}}
 
 
 def format_table(result: dict[str, Any]) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from tqdm import tqdm
+from assemblyzoo.progress import progress_bar
 
 
 def parse_sizes(text: str | None) -> list[tuple[int, float]]:
@@ -59,7 +59,7 @@ def run_benchmark(args: ScaleBenchArgs, progress: bool = False, backend: Any = N
     for t in tasks:  # check every size first: a bad one fails before anything is timed
         LargeCellSpec(t.pairs, t.density)
     rows: list[dict[str, Any] | None] = [None] * len(tasks)
-    with tqdm(total=len(tasks), disable=not progress, desc="bench scale", unit="size") as bar:
+    with progress_bar(total=len(tasks), enabled=progress, desc="bench scale", unit="sizes") as bar:
         for i, row in backend.imap_unordered(time_size, tasks):
             rows[i] = row
             bar.update()

@@ -199,13 +199,12 @@ def family_rows(args: ScalingBenchArgs, progress: bool = False) -> list[dict[str
     """One row per clutter instance (the naive CSP under Alg. 1's cap)."""
     from dataclasses import replace
 
-    from tqdm import tqdm
-
     from assemblyzoo.envs.chair.difficulty import FAMILY, clutter_problem
+    from assemblyzoo.progress import progress_bar
 
     same_cap = replace(args, naive_limit=args.time_limit if args.naive_limit > 0 else 0.0)
     rows = []
-    for inst in tqdm(FAMILY, disable=not progress, desc="clutter instances"):
+    for inst in progress_bar(FAMILY, enabled=progress, desc="clutter instances"):
         problem = clutter_problem(inst.base, inst.level, inst.seed)
         row = run_problem(inst.name, same_cap, problem=problem, optimum=inst.optimum)
         rows.append({**row, "base": inst.base, "clutter_level": inst.level,
@@ -215,14 +214,15 @@ def family_rows(args: ScalingBenchArgs, progress: bool = False) -> list[dict[str
 
 def run_benchmark(args: ScalingBenchArgs, progress: bool = False) -> dict[str, Any]:
     """Seed A §V-B (Table I): one row per problem of ``args.problems``, in order."""
-    from tqdm import tqdm
+    from assemblyzoo.progress import progress_bar
 
     warm_up()
     if args.family:
         rows = family_rows(args, progress)
     else:
         rows = [run_problem(name, args, progress)
-                for name in tqdm(args.problems, disable=not progress, desc="scaling problems")]
+                for name in progress_bar(args.problems, enabled=progress,
+                                          desc="scaling problems")]
     return {"benchmark": "scaling", "rows": rows, "seed": args.seed, "family": args.family,
             "below_optimum": int(sum(r.get("below_optimum", 0) for r in rows)),
             "note": "times are wall-clock seconds on this machine; the paper's are theirs"}

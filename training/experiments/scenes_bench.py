@@ -4,7 +4,7 @@ Figures (issue 3): one robot-robot collision query of the wing cell (``collision
 IRB-120 IK solve (``ik_ms``; ``ik_youbot_ms`` for a base-sampled youBot solve), one 640 x 480
 render of the wing cell (``render_ms``), and for each IRB-120 the fraction of the wing's holes
 it reaches in the reach map (drill normal to the skin) against the planar reach disc of
-DESIGN §3 (seed B §3.4). Wall-clock figures are medians over ``--repeats`` runs.
+docs/wing-cell.md#robots (seed B §3.4). Wall-clock figures are medians over ``--repeats`` runs.
 """
 
 from __future__ import annotations

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
+from assemblyzoo.progress import progress_bar
 
 #: seed B Table 5.4 (min / avg / max efficiency, %), top heuristic M28 = id 27
 THESIS = {
@@ -185,7 +185,7 @@ def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = No
                                                 args.ceiling_cases)
     backend = backend or LocalBackend(workers)
     t0 = time.perf_counter()
-    with tqdm(total=cases, disable=not progress, desc="spia bench") as bar:
+    with progress_bar(total=cases, enabled=progress, desc="spia bench") as bar:
         frame = generate_dataset(profile, cases, seed, backend=backend, progress=bar.update,
                                  chunk_fn=functools.partial(_chunk, tool_layout=tool_layout))
     dataset_s = time.perf_counter() - t0

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
+from assemblyzoo.progress import progress_bar
 from assemblyzoo.seeding import child_sequences
 
 #: seed B Table 3.2 (efficiency) and Table 3.3 (computation time), and §3.4.2's text
@@ -171,7 +171,7 @@ def run_benchmark(args: TwoStageBenchArgs, progress: bool = False, backend: Any 
         tasks += [(token, coa, profile, tuple(instances[lo:lo + chunk]), overlap_fraction)
                   for lo in range(0, cases, chunk)]
     results: list[dict[str, Any] | None] = [None] * len(tasks)
-    bar = tqdm(total=cases * len(coas), disable=not progress, desc="two-stage bench")
+    bar = progress_bar(total=cases * len(coas), enabled=progress, desc="two-stage bench")
     if in_process:
         for i, task in enumerate(tasks):
             results[i] = run_chunk(task, bar.update)

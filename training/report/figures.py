@@ -2,7 +2,7 @@
 Fig. 3.6-like top view of one case, and a MuJoCo picture of the cell.
 
 Times on the Gantt chart are minutes from the start of the leftover stage; positions on the
-top view are full-scale ft (span x, chord y), as in every planner (DESIGN §3).
+top view are full-scale ft (span x, chord y), as in every planner (docs/wing-cell.md#units).
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from assemblyzoo.training.main_job_summary import format_per_decision
 from assemblyzoo.training.report.document import Bullets, Figure, Pre, Section, Table
 
 SELECTOR_LABELS = {
@@ -45,8 +46,12 @@ def summary(result: dict[str, Any]) -> Section:
                f"(closed gap {_pct(h['closed_gap_learned_extended'])} %)"
                if h.get("test_learned_extended") is not None else "")
             + f"; VBS oracle {_pct(h['test_vbs'], 2)} %.",
+            *(f"{line} (efficiency %, ± its 95 % interval; ms per case on one core; gap: "
+              f"points below the CP-SAT schedule on the cases CP-SAT solved)."
+              for line in format_per_decision(h.get("per_decision") or {})),
             f"Run time {s['total']:.1f} s on backend {c['backend']} with {c['workers']} workers "
-            f"(dataset {s['dataset']:.1f} s, selection {s['selection']:.1f} s)"
+            f"(preset {c.get('preset', 'quick')}; dataset {s['dataset']:.1f} s, selection "
+            f"{s['selection']:.1f} s, per-decision {s.get('per_decision', 0.0):.1f} s)"
             + (f"; resumed: {', '.join(result['resumed_stages'])} reused from the "
                f"interrupted run." if result.get("resumed_stages") else "."),
         )),
@@ -266,8 +271,14 @@ def benches(tables: list[tuple[str, str]]) -> Section | None:
 
 def reproduce(result: dict[str, Any]) -> Section:
     c = result["config"]
-    cmd = (f"assemblyzoo run --cases {c['cases']} --profile {c['profile']} --seed {c['seed']} "
-           f"--cell {c['cell']} --out {c['out']}")
+    cmd = (f"assemblyzoo run --preset {c.get('preset', 'quick')} --cases {c['cases']} "
+           f"--profile {c['profile']} --seed {c['seed']} --cell {c['cell']} --out {c['out']}")
+    sizes = (("per_decision_cases", "--per-decision-cases"),
+             ("per_decision_train_cases", "--per-decision-train-cases"),
+             ("per_decision_rl_steps", "--rl-steps"),
+             ("per_decision_optimum_cases", "--optimum-cases"),
+             ("per_decision_optimum_limit", "--optimum-limit"))
+    cmd += "".join(f" {opt} {c[key]:g}" for key, opt in sizes if key in c)
     rows = tuple((k, f"{v:.1f}") for k, v in result["seconds"].items())
     prov = result.get("assemblyzoo") or {}
     made = (f"Made by assemblyzoo {prov.get('version', '?')}"

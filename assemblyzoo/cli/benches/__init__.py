@@ -1,2 +1,2 @@
 """The command lines of the benches: argparse, ``--json`` and progress over the library
-functions in ``training/experiments/`` (DESIGN §8)."""
+functions in ``training/experiments/`` (docs/cli.md#benchmarks)."""

@@ -6,9 +6,11 @@ from __future__ import annotations
 import argparse
 
 from assemblyzoo.cli.common import (
+    add_address_option,
     add_json_option,
     finish,
     non_negative_int,
+    on_backend,
     positive_float,
     positive_int,
     progress_enabled,
@@ -33,6 +35,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rl-steps", type=non_negative_int, default=d.rl_steps,
                         help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
                              "learned_rl")
+    parser.add_argument("--workers", type=positive_int, default=1,
+                        help="local processes, or CPUs of a fresh local Ray cluster (labels, "
+                             "PPO and held-out cases run on them; the numbers do not change)")
+    parser.add_argument("--backend", default="local", choices=["local", "ray"],
+                        help="where the labels, trainings and held-out cases run")
+    add_address_option(parser)
     add_json_option(parser)
 
 
@@ -40,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                                  args.dagger_iterations, args.optimum_cases,
                                  args.optimum_limit, rl_steps=args.rl_steps)
-    result = lib.run_benchmark(params, progress_enabled(args))
+    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
+        params, progress_enabled(args), backend))
     result.pop("_example")
     return finish(args, result, lib.format_table)

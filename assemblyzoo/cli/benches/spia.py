@@ -14,8 +14,7 @@ from assemblyzoo.cli.common import (
     positive_int,
     progress_enabled,
 )
-from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
-from assemblyzoo.training.experiments import spia_bench as lib
+from assemblyzoo.columns import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +27,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timing-cases", type=positive_int, default=50,
                         help="cases timed with all 32 heuristics (at most --cases)")
     parser.add_argument("--tool-layout", default=DEFAULT_TOOL_LAYOUT, choices=TOOL_LAYOUTS,
-                        help="the wing's tool layout (DESIGN §3)")
+                        help="the wing's tool layout (docs/wing-cell.md#tool-layouts)")
     parser.add_argument("--ceiling-cases", type=non_negative_int, default=200,
                         help="cases on which the CP-SAT ceiling is proved (0: none)")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
@@ -38,6 +37,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from assemblyzoo.training.experiments import spia_bench as lib
+
     params = lib.SpiaBenchArgs(
         profile=args.profile, cases=args.cases, seed=args.seed, workers=args.workers,
         timing_cases=args.timing_cases, tool_layout=args.tool_layout,

@@ -1,8 +1,8 @@
 <!-- ABB IRB-120 (6-DOF) from primitive geometry, MuJoCo Menagerie layout.
-     Kinematics of DESIGN §4: joint origins (0,0,0), (0,0,0.290), (0,0,0.270), (0,0,0.070),
-     (0.302,0,0), (0.072,0,0); axes z, y, y, x, y, x; flange at (0.374, 0, 0.630) in the zero
-     pose. The drill (seed B §3.4) has the end-effector diameter d_ee = 2 ft at 15 % scale
-     (0.0914 m); the tcp site sits at its tip, 0.085 m beyond the flange along the tool axis.
+     Kinematics of docs/scenes.md#irb-120: joint origins (0,0,0), (0,0,0.290), (0,0,0.270),
+     (0,0,0.070), (0.302,0,0), (0.072,0,0); axes z, y, y, x, y, x; flange at (0.374, 0, 0.630)
+     in the zero pose. The drill (seed B §3.4) has the end-effector diameter d_ee = 2 ft at 15 %
+     scale (0.0914 m); the tcp site sits at its tip, 0.085 m beyond the flange along the tool axis.
      Site frames: z is the tool axis (flange x). -->
 <mujoco model="irb120">
   <compiler angle="radian" autolimits="true"/>

@@ -1,7 +1,7 @@
 <!-- KUKA youBot (seed A §V) from primitive geometry, MuJoCo Menagerie layout.
-     DESIGN §4: base box 0.570 x 0.360 x 0.100 m on planar joints (slide x, slide y, hinge z);
-     arm mount at (0.143, 0, 0.046) on the base; five revolute joints with effective links
-     0.155, 0.135, 0.130 m (youbot_description values); two-finger parallel gripper with a
+     docs/scenes.md#youbot: base box 0.570 x 0.360 x 0.100 m on planar joints (slide x, slide y,
+     hinge z); arm mount at (0.143, 0, 0.046) on the base; five revolute joints with effective
+     links 0.155, 0.135, 0.130 m (youbot_description values); two-finger parallel gripper with a
      23 mm total stroke. Zero pose is the "candle" (arm straight up). The tcp site sits between
      the finger pads, 0.130 m from joint 4; its z is the approach axis and its y the closing
      axis. -->
