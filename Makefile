@@ -35,18 +35,23 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 # mypy sees the installed layout (docs/architecture.md: envs/ is assemblyzoo.envs, ...) through a
-# tree of links under build/mypy, since it cannot follow the editable install's import hook; its
-# cache (build/mypy/.mypy_cache) is kept, so only changed modules are checked again.
+# tree of links under build/mypy, since it cannot follow the editable install's import hook. Its
+# cache is kept between runs outside the tree, beside numba's (the tree's paths are relative, so
+# every checkout of this machine shares it), and only changed modules are checked again.
+MYPY_CACHE ?= $(HOME)/.cache/assemblyzoo/mypy
 typecheck: $(STAMP)
 	@rm -rf build/mypy/assemblyzoo && mkdir -p build/mypy/assemblyzoo
 	@for f in assemblyzoo/*; do ln -s ../../../$$f build/mypy/assemblyzoo/; done
 	@for d in envs planners policies training assets; do ln -s ../../../$$d build/mypy/assemblyzoo/$$d; done
-	cd build/mypy && ../../$(BIN)/mypy --config-file ../../pyproject.toml -p assemblyzoo
+	cd build/mypy && ../../$(BIN)/mypy --config-file ../../pyproject.toml --cache-dir "$(MYPY_CACHE)" \
+	  -p assemblyzoo
 
-# -n auto: one pytest worker per core; tests marked slow run too (pytest -m "not slow" skips them)
+# -n auto: one pytest worker per core; --dist loadscope keeps a module's tests on one worker so
+# that its module-scoped fixtures (a main job, trained policies) are built once; tests marked
+# slow run too (pytest -m "not slow" skips them)
 test: $(STAMP) typecheck
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -n auto
+	$(BIN)/python -m pytest -n auto --dist loadscope
 
 # the environment and build outputs; a user's runs/ (reports, datasets, policies) stays
 clean:

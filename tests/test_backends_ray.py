@@ -16,6 +16,9 @@ from assemblyzoo.training.backends.dataset import generate_dataset  # noqa: E402
 from assemblyzoo.training.backends.ray_backend import RayBackend  # noqa: E402
 from assemblyzoo.training.datasets.spia_dataset import _chunk, generate  # noqa: E402
 
+#: minutes of CPU in all; ``make test`` runs them (``-m "not slow"`` skips them)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def cluster():

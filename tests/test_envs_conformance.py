@@ -254,6 +254,7 @@ def _digest(kind, name, seeds, hashseed):
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, name", [("gym", i) for i in GYM_IDS] +
                          [("pz", m) for m in PZ_MODULES])
 def test_trajectories__identical_across_processes_and_hash_seeds(kind, name):

@@ -174,6 +174,7 @@ def test_feasible_ticks__accepts_spia_times_and_rejects_a_conflict():
     assert feasible_ticks(case.problem, orders_of(r.timelines), ticks)
 
 
+@pytest.mark.slow
 def test_leftover_optimum__no_method_beats_it_on_100_small_cases():
     """SPIA with every heuristic and the baseline never finish before the oracle's lower
     bound, nor before its makespan when it is proven (no hint: the oracle's own search)."""

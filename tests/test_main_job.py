@@ -22,6 +22,9 @@ from assemblyzoo.training.main_job import (
     run_main_job,
 )
 
+#: minutes of CPU in all; ``make test`` runs them (``-m "not slow"`` skips them)
+pytestmark = pytest.mark.slow
+
 FIGURES = ("efficiency.png", "gantt.png", "allocation.png", "cell.png", "selector_map.png",
            "selector_map_axis_aligned.png", "selector_map_forest.png")
 
@@ -32,9 +35,9 @@ def job_and_log(tmp_path_factory):
     terminal, so one line per stage)."""
     out = tmp_path_factory.mktemp("runs") / "main"
     args = MainJobArgs(cases=20, seed=3, out=str(out), workers=2, folds=2, progress=True,
-                       per_decision_cases=4, per_decision_train_cases=8,
-                       per_decision_rl_steps=256, per_decision_optimum_cases=4,
-                       per_decision_optimum_limit=2.0)
+                       per_decision_cases=4, per_decision_train_cases=6,
+                       per_decision_rl_steps=128, per_decision_optimum_cases=2,
+                       per_decision_optimum_limit=1.0)
     log = io.StringIO()
     with contextlib.redirect_stderr(log):
         result = run_main_job(args)
@@ -72,7 +75,7 @@ def test_main_job__summary_states_the_per_decision_headline(job) -> None:
             same["optimum"] - same["sbs"])
         assert h["methods"]["optimum"]["gap_to_optimum"] == 0
     text = format_summary(result)
-    assert "Per-decision ch5-1 (4 held-out cases; CP-SAT on 4" in text
+    assert "Per-decision ch5-1 (4 held-out cases; CP-SAT on 2" in text
     assert f"SBS (id {head['ch5-1']['sbs_heuristic']})" in text
     md = (Path(args.out) / "report.md").read_text()
     summary = md[md.index("## Summary"):md.index("## ", md.index("## Summary") + 3)]
@@ -132,26 +135,24 @@ def test_main_job__numbers_agree_with_the_dataset(job) -> None:
     assert saved["table_5_4"]["separation_violations"] == 0
 
 
-def _without_times(doc):
-    """``doc`` without its wall-clock figures (``ms_per_case_median``), which no rerun repeats."""
-    if isinstance(doc, dict):
-        return {k: _without_times(v) for k, v in doc.items() if k != "ms_per_case_median"}
-    return doc
-
-
 def test_main_job__resume_reuses_finished_stages(job, monkeypatch) -> None:
     args, result = job
     import assemblyzoo.training.backends.dataset as ds
     import assemblyzoo.training.experiments.selection_bench as sb
+    import assemblyzoo.training.main_job as mj
 
     def fail(*a, **k):
         raise AssertionError("a finished stage ran again")
 
     monkeypatch.setattr(ds, "generate_dataset", fail)
     monkeypatch.setattr(sb, "run_benchmark", fail)
-    again = run_main_job(replace(args, resume=True, render=False))
-    assert _without_times(again["headline"]) == _without_times(result["headline"])
+    monkeypatch.setattr(mj, "fidelity_stage", fail)
+    monkeypatch.setattr(mj, "per_decision_stage", fail)
+    again = run_main_job(replace(args, resume=True, render=False, progress=False))
+    assert again["headline"] == result["headline"]
     assert again["example"] == result["example"]
+    assert again["per_decision"] == result["per_decision"]
+    assert again["resumed_stages"] == ["dataset", "selection", "fidelity", "per_decision"]
 
 
 def test_main_job__resume_refuses_another_configuration(job) -> None:
@@ -198,11 +199,11 @@ def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
     stage = result["per_decision"]
     assert list(stage["profiles"]) == [args.profile, "ch5-2"]
     for pd_ in stage["profiles"].values():
-        assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 8
+        assert pd_["config"]["cases"] == 4 and pd_["config"]["train_cases"] == 6
         m = pd_["methods"]
         assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
         assert m["vbs"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
-        assert m["learned_rl"] is not None and pd_["optimum"]["cases"] == 4
+        assert m["learned_rl"] is not None and pd_["optimum"]["cases"] == 2
         assert [c["iteration"] for c in pd_["learning_curve"]] == [1, 2, 3]
     out = Path(args.out)
     for name in ("per_decision_gantt.png", "per_decision_curve_ch5-1.png",

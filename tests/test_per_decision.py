@@ -91,6 +91,7 @@ def test_per_decision_policy__file_round_trips_and_rejects_bad_files(trained, tm
             PerDecisionPolicy.from_dict(bad)
 
 
+@pytest.mark.slow
 def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heuristics_by_sbs(
         tmp_path):
     """The bench's keys; the SBS scores 0 % and the VBS 100 % of its own gap; the rollout is
@@ -143,13 +144,15 @@ def test_per_decision_policy_file__drives_wing_auction_v0_as_it_plays_alone(trai
         make_policy(str(tmp_path / "missing.json"))
 
 
+@pytest.mark.slow
 def test_bench_per_decision__same_numbers_on_one_or_two_workers() -> None:
-    """Labels, PPO and held-out cases on a process pool give the numbers of this process."""
+    """Labels, the learning curve and held-out cases (with CP-SAT) on a process pool give the
+    numbers of this process (PPO on the pool: the main job's test runs on two workers)."""
     from assemblyzoo.training.backends import LocalBackend
     from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
 
     args = PerDecisionArgs("ch5-2", cases=4, seed=1, train_cases=4, dagger_iterations=2,
-                           optimum_cases=1, optimum_limit=2.0, curve=True, rl_steps=128, chunk=2)
+                           optimum_cases=1, optimum_limit=2.0, curve=True, rl_steps=0, chunk=2)
     one, two = (run_benchmark(args, backend=LocalBackend(w)) for w in (1, 2))
     for r in (one, two):
         r.pop("_example")

@@ -152,6 +152,7 @@ def test_train_per_decision_cli__bad_options_are_one_line_errors(tmp_path, bad, 
     assert lines[0].startswith("error: ") and match in err and len(lines) <= 2
 
 
+@pytest.mark.slow
 def test_train_per_decision_cli__ray_backend_gives_the_dagger_policy(reference, tmp_path):
     ray = pytest.importorskip("ray")
     out = tmp_path / "ray.json"

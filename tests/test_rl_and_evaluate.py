@@ -11,6 +11,7 @@ from assemblyzoo.training.evaluate import evaluate
 from assemblyzoo.training.rl import RLArgs, train
 
 
+@pytest.mark.slow
 def test_maskable_ppo_smoke__trains_saves_reloads_and_predicts_the_same(tmp_path):
     from sb3_contrib import MaskablePPO
 

@@ -47,6 +47,7 @@ def test_train_selector__missing_column_is_reported(tmp_path: Path) -> None:
               str(tmp_path / "p.json")])
 
 
+@pytest.mark.slow
 def test_bench_selection__json_keys_and_yardsticks(dataset, tmp_path: Path) -> None:
     out, plot = tmp_path / "r.json", tmp_path / "map.png"
     assert main(["bench", "selection", "--data", str(dataset), "--folds", "2", "--plot",
@@ -63,6 +64,7 @@ def test_bench_selection__json_keys_and_yardsticks(dataset, tmp_path: Path) -> N
     assert plot.is_file() and Path(r["plots"]["forest"]).is_file()
 
 
+@pytest.mark.slow
 def test_bench_selection__generates_its_dataset_when_none_is_given(monkeypatch, tmp_path: Path,
                                                                    capsys) -> None:
     from assemblyzoo.training.datasets import spia_dataset

@@ -136,6 +136,7 @@ def test_plan_checker__flags_a_plan_holding_a_folded_configuration():
     assert sorted(verify_operation(hidden)) == sorted(problems)
 
 
+@pytest.mark.slow
 def test_precompute__excludes_the_self_penetrating_values_the_old_bitmasks_let_through(
         monkeypatch):
     from assemblyzoo.envs.chair.tables import compute_precompute

@@ -19,9 +19,10 @@ Stages, each with a progress bar on a terminal and a line when it starts and end
 6. ``report`` — ``results.json``, ``report.md``, ``report.html`` and the PNG figures.
 
 ``resume=True`` keeps what an interrupted run finished: the dataset's finished chunks and
-the selection stage's result (``stages/selection.json``), provided the run's configuration
-(``manifest.json``) is the same. Every number is a function of (profile, cases, seed, cell):
-the backend and the worker count change only the time taken.
+the results of the selection, fidelity and per-decision stages (``stages/<name>.json``, with
+their figures), provided the run's configuration (``manifest.json``) is the same. Every
+number is a function of the configuration (``MainJobArgs.identity``): the backend and the
+worker count change only the time taken.
 """
 
 from __future__ import annotations
@@ -101,7 +102,10 @@ class MainJobArgs:
 
     def identity(self) -> dict[str, Any]:
         """What the results depend on (a resumed run must match it)."""
-        return {k: getattr(self, k) for k in ("profile", "cases", "seed", "cell", "folds")}
+        return {k: getattr(self, k) for k in (
+            "profile", "cases", "seed", "cell", "folds", "per_decision_cases",
+            "per_decision_train_cases", "per_decision_rl_steps", "per_decision_optimum_cases",
+            "per_decision_optimum_limit")}
 
     def worker_count(self) -> int:
         """``workers``, or every core of this machine when None."""
@@ -134,8 +138,8 @@ def _check_manifest(args: MainJobArgs, out: Path) -> None:
             raise ValueError(f"{out} holds a run of {old}, not {args.identity()}; drop --resume "
                              f"or pass another --out")
     elif not args.resume:
-        stale = out / "stages" / "selection.json"
-        stale.unlink(missing_ok=True)
+        for name in SAVED_STAGES:
+            _stage_path(out, name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(args.identity(), indent=2) + "\n")
 
@@ -328,16 +332,26 @@ def example_stage(frame: pd.DataFrame, selection: dict[str, Any], args: MainJobA
             "test_selector_efficiency": [float(v) for v in y[test, picks]]}
 
 
-def _load_or_run_selection(frame: pd.DataFrame, args: MainJobArgs, out: Path,
-                           figures: Path) -> dict[str, Any]:
-    path = out / "stages" / "selection.json"
+#: stages whose result is kept in ``stages/<name>.json`` and reused by ``resume``
+SAVED_STAGES: tuple[str, ...] = ("selection", "fidelity", "per_decision")
+
+
+def _stage_path(out: Path, name: str) -> Path:
+    return out / "stages" / f"{name}.json"
+
+
+def _load_or_run(name: str, args: MainJobArgs, out: Path,
+                 compute: Callable[[], dict[str, Any] | None]) -> dict[str, Any] | None:
+    """A saved stage's result on ``resume`` (its figures are in the run folder already), else
+    ``compute()``, saved atomically for a later resume."""
+    path = _stage_path(out, name)
     if args.resume and path.exists():
-        return dict(json.loads(path.read_text())["result"])
-    result = selection_stage(frame, args, figures)
+        return json.loads(path.read_text())["result"]  # type: ignore[no-any-return]
+    result = compute()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     # wrapped, so that a report's bench scan does not take this stage for a bench result
-    tmp.write_text(json.dumps({"stage": "selection", "result": result}, indent=2) + "\n")
+    tmp.write_text(json.dumps({"stage": name, "result": result}, indent=2) + "\n")
     tmp.replace(path)
     return result
 
@@ -357,8 +371,8 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     seconds_before = (json.loads(before.read_text()).get("seconds", {})
                       if args.resume and before.exists() else {})
     reused = [] if not args.resume else [
-        name for name, f in (("dataset", "dataset.parquet"), ("selection", "stages/selection.json"))
-        if (out / f).exists()]
+        name for name, f in (("dataset", out / "dataset.parquet"),
+                             *((n, _stage_path(out, n)) for n in SAVED_STAGES)) if f.exists()]
     seconds: dict[str, float] = {}
 
     @contextlib.contextmanager
@@ -373,11 +387,15 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     with stage("dataset", args.cases) as bar:
         frame = dataset_stage(args, out, bar.update)
     with stage("selection"):
-        selection = _load_or_run_selection(frame, args, out, figures)
+        selection = _load_or_run("selection", args, out,
+                                 lambda: selection_stage(frame, args, figures))
+        assert selection is not None
     with stage("fidelity", args.cases) as bar:
-        fidelity = fidelity_stage(args, out, frame, bar.update)
+        fidelity = _load_or_run("fidelity", args, out,
+                                lambda: fidelity_stage(args, out, frame, bar.update))
     with stage("per_decision"):
-        per_decision = per_decision_stage(args, figures)
+        per_decision = _load_or_run("per_decision", args, out,
+                                    lambda: per_decision_stage(args, figures))
     with stage("example"):
         example = example_stage(frame, selection, args)
     with stage("report"):
