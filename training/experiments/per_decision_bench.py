@@ -55,8 +55,9 @@ class PerDecisionArgs:
     rl_steps: int = 100_000
     """MaskablePPO timesteps on wing_auction_v0 (0: no learned_rl), warm-started from the
     DAgger policy (``training/per_decision_rl.py``)"""
-    chunk: int = 5
-    """cases per backend task (training labels and held-out cases)"""
+    chunk: int = 2
+    """cases per backend task (training labels and held-out cases); small, so that a few
+    cases still keep every worker busy (no number depends on it)"""
 
     def __post_init__(self) -> None:
         for name in ("cases", "train_cases", "chunk"):
