@@ -7,8 +7,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 from assemblyzoo.cli import COMMANDS
 
 #: what ``assemblyzoo --help`` and every ``COMMAND --help`` must not import
@@ -29,16 +27,22 @@ def test_build_parser__every_command_configured_imports_no_heavy_stack() -> None
     assert _imported_after("from assemblyzoo.cli import build_parser; build_parser()") == []
 
 
-@pytest.mark.parametrize("words", [[], *([c] for c in COMMANDS),
-                                   ["bench", "spia"], ["bench", "per-decision"],
-                                   ["train", "per-decision"]])
-def test_help__of_each_command_imports_no_heavy_stack(words: list[str]) -> None:
+#: every ``--help`` a user can ask for: the top level, each command, the nested ones
+HELPS: list[list[str]] = [[], *([c] for c in COMMANDS), ["bench", "spia"],
+                          ["bench", "per-decision"], ["bench", "two-stage"],
+                          ["train", "per-decision"], ["verify", "wing"]]
+
+
+def test_help__of_every_command_imports_no_heavy_stack() -> None:
+    """One fresh interpreter asks for every help in turn: what is loaded after all of them is
+    the union of what each one loaded."""
     code = ("import contextlib, io\nfrom assemblyzoo.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()):\n"
-            "    try:\n"
-            f"        main({[*words, '--help']!r})\n"
-            "    except SystemExit as exc:\n"
-            "        assert exc.code == 0, exc.code\n")
+            f"for words in {HELPS!r}:\n"
+            "    with contextlib.redirect_stdout(io.StringIO()):\n"
+            "        try:\n"
+            "            main([*words, '--help'])\n"
+            "        except SystemExit as exc:\n"
+            "            assert exc.code == 0, (words, exc.code)\n")
     assert _imported_after(code) == []
 
 

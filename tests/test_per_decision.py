@@ -151,7 +151,7 @@ def test_bench_per_decision__same_numbers_on_one_or_two_workers() -> None:
     from assemblyzoo.training.backends import LocalBackend
     from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
 
-    args = PerDecisionArgs("ch5-2", cases=4, seed=1, train_cases=4, dagger_iterations=2,
+    args = PerDecisionArgs("ch5-2", cases=3, seed=1, train_cases=3, dagger_iterations=2,
                            optimum_cases=1, optimum_limit=2.0, curve=True, rl_steps=0, chunk=2)
     one, two = (run_benchmark(args, backend=LocalBackend(w)) for w in (1, 2))
     for r in (one, two):

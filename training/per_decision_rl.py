@@ -41,7 +41,8 @@ class PerDecisionRLArgs:
     learning_rate: float = 1e-4
     """PPO's Adam step"""
     n_steps: int = 512
-    """rollout length per slot"""
+    """rollout length per slot, at most: a budget of fewer than ``n_steps`` per slot shortens
+    it, so that PPO runs the ``steps`` asked for (SB3 otherwise collects one whole rollout)"""
     bc_epochs: int = 30
     """behaviour-cloning epochs of the warm start (0: none)"""
     shaping_weight: float = 1.0
@@ -141,7 +142,9 @@ def train(args: PerDecisionRLArgs, case_seeds: Sequence[int], warm_start: Any = 
                                      shaping_weight=args.shaping_weight,
                                      shaping_base=base),
         seed=args.seed))
-    model = MaskablePPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=256,
+    n_steps = max(8, min(args.n_steps, -(-args.steps // env.num_envs)))
+    batch = min(256, n_steps * env.num_envs)
+    model = MaskablePPO("MlpPolicy", env, n_steps=n_steps, batch_size=batch,
                         learning_rate=args.learning_rate, target_kl=args.target_kl,
                         gamma=args.gamma,
                         seed=args.seed, verbose=0, device="cpu")
@@ -154,7 +157,7 @@ def train(args: PerDecisionRLArgs, case_seeds: Sequence[int], warm_start: Any = 
         losses = behaviour_cloning(model, obs, masks, acts, args.bc_epochs, args.seed)
         summary.update(bc_samples=int(len(acts)), bc_loss_first=losses[0],
                        bc_loss_last=losses[-1])
-        cloned = MaskablePPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=256,
+        cloned = MaskablePPO("MlpPolicy", env, n_steps=n_steps, batch_size=batch,
                              seed=args.seed, device="cpu")
         cloned.policy.load_state_dict(model.policy.state_dict())
     summary["bc_seconds"] = time.perf_counter() - t0
