@@ -21,9 +21,12 @@ sysdeps:
 $(STAMP): $(BIN)/python pyproject.toml setup.py constraints.txt | sysdeps
 	$(BIN)/python -m pip install --quiet --upgrade "pip==26.3"
 	@# setuptools tells every editable install, as a warning, that a folder named like the
-	@# package may shadow it (ours is the package): that one informational message is dropped
+	@# package may shadow it (ours is the package): that one informational message is dropped.
+	@# --no-compile: Python writes the bytecode of what is imported when it is first imported,
+	@# instead of pip compiling every file of every package up front (43 s against 86 s here)
 	PYTHONWARNINGS="ignore:Editable installation" \
-	  $(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,distributed,dev]"
+	  $(BIN)/python -m pip install --quiet --no-compile -c constraints.txt \
+	  -e ".[rl,distributed,dev]"
 	touch $(STAMP)
 
 install: $(STAMP)
