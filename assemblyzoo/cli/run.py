@@ -33,7 +33,7 @@ MIN_CASES = 10
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from assemblyzoo.training.main_job import PRESETS, MainJobArgs
+    from assemblyzoo.training.main_job_args import PRESETS, MainJobArgs
 
     d = MainJobArgs()
     parser.add_argument("--preset", default="quick", choices=list(PRESETS),
