@@ -22,11 +22,14 @@ $(STAMP): $(BIN)/python pyproject.toml setup.py constraints.txt | sysdeps
 	$(BIN)/python -m pip install --quiet --upgrade "pip==26.3"
 	@# setuptools tells every editable install, as a warning, that a folder named like the
 	@# package may shadow it (ours is the package): that one informational message is dropped.
-	@# --no-compile: Python writes the bytecode of what is imported when it is first imported,
-	@# instead of pip compiling every file of every package up front (43 s against 86 s here)
+	@# --no-compile, then compileall on every core: pip compiles on one core (86 s here against
+	@# 43 s without); bytecode is needed up front, since PYTHONDONTWRITEBYTECODE (set on these
+	@# machines) stops Python from writing it on first import. Like pip, files that do not
+	@# compile (a package's Python 2 examples) are skipped without failing the install.
 	PYTHONWARNINGS="ignore:Editable installation" \
 	  $(BIN)/python -m pip install --quiet --no-compile -c constraints.txt \
 	  -e ".[rl,distributed,dev]"
+	-@$(BIN)/python -m compileall -qq -j 0 $(VENV)/lib > /dev/null
 	touch $(STAMP)
 
 install: $(STAMP)
