@@ -29,7 +29,7 @@ $(STAMP): $(BIN)/python pyproject.toml setup.py constraints.txt | sysdeps
 	PYTHONWARNINGS="ignore:Editable installation" \
 	  $(BIN)/python -m pip install --quiet --no-compile -c constraints.txt \
 	  -e ".[rl,distributed,dev]"
-	-@$(BIN)/python -m compileall -qq -j 0 $(VENV)/lib > /dev/null
+	@$(BIN)/python -m compileall -qq -j 0 $(VENV)/lib > /dev/null || true
 	touch $(STAMP)
 
 install: $(STAMP)
