@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from assemblyzoo.cli.common import (
     add_address_option,
@@ -30,6 +31,20 @@ from assemblyzoo.errors import UsageError
 
 #: the fewest cases the main job takes: the selectors need training and held-out cases
 MIN_CASES = 10
+#: the per-decision sizes a preset sets and an option overrides: (option, MainJobArgs field,
+#: argparse type, help)
+SIZE_OPTIONS: tuple[tuple[str, str, Any, str], ...] = (
+    ("--per-decision-cases", "per_decision_cases", positive_int,
+     "held-out cases of the per-decision stage, per profile"),
+    ("--per-decision-train-cases", "per_decision_train_cases", positive_int,
+     "training cases of the per-decision stage"),
+    ("--rl-steps", "per_decision_rl_steps", non_negative_int,
+     "MaskablePPO timesteps per profile, 0: none"),
+    ("--optimum-cases", "per_decision_optimum_cases", non_negative_int,
+     "per-decision held-out cases also solved by CP-SAT"),
+    ("--optimum-limit", "per_decision_optimum_limit", positive_float,
+     "CP-SAT seconds per case"),
+)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -57,20 +72,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_address_option(parser)
     parser.add_argument("--folds", type=int_at_least(2), default=d.folds,
                         help="k of the selection CV")
-    parser.add_argument("--per-decision-cases", type=positive_int, default=None,
-                        help=f"held-out cases of the per-decision stage, per profile (quick "
-                             f"{d.per_decision_cases})")
-    parser.add_argument("--per-decision-train-cases", type=positive_int, default=None,
-                        help=f"training cases of the per-decision stage (quick "
-                             f"{d.per_decision_train_cases})")
-    parser.add_argument("--rl-steps", type=non_negative_int, default=None,
-                        help=f"MaskablePPO timesteps per profile, 0: none (quick "
-                             f"{d.per_decision_rl_steps})")
-    parser.add_argument("--optimum-cases", type=non_negative_int, default=None,
-                        help=f"per-decision held-out cases also solved by CP-SAT (quick "
-                             f"{d.per_decision_optimum_cases})")
-    parser.add_argument("--optimum-limit", type=positive_float, default=None,
-                        help=f"CP-SAT seconds per case (quick {d.per_decision_optimum_limit:g})")
+    for option, field, kind, text in SIZE_OPTIONS:  # None: the preset's size
+        parser.add_argument(option, type=kind, default=None,
+                            help=f"{text} (quick {getattr(d, field):g})")
     parser.add_argument("--out", default=d.out, help="run folder")
     parser.add_argument("--resume", action="store_true",
                         help="continue an interrupted run in --out")
@@ -100,10 +104,8 @@ def run(args: argparse.Namespace) -> int:
         out=args.out, backend=args.backend, workers=args.workers, address=args.address,
         folds=args.folds, resume=args.resume, render=not args.no_render,
         progress=progress_enabled(args), bench_sources=tuple(args.bench_sources or ()),
-        per_decision_cases=args.per_decision_cases,
-        per_decision_train_cases=args.per_decision_train_cases,
-        per_decision_rl_steps=args.rl_steps, per_decision_optimum_cases=args.optimum_cases,
-        per_decision_optimum_limit=args.optimum_limit)
+        **{field: getattr(args, option[2:].replace("-", "_"))
+           for option, field, _, _ in SIZE_OPTIONS})
     result = run_main_job(job)
     if not args.quiet and args.json != "-":
         print(format_summary(result))
