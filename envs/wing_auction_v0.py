@@ -10,6 +10,7 @@ from gymnasium.utils import seeding
 
 from assemblyzoo.envs.turn_based import TurnBasedEnv, pettingzoo_forms, pz_metadata
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
+from assemblyzoo.envs.wing.heuristic_env import named_case_seed
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
@@ -59,7 +60,10 @@ DOC = """
     policy unchanged and credits each decision (one base completion per step).
 
     ## Starting State
-    A case drawn with the env's RNG on ``reset(seed)`` (its failure-instance seed is one draw).
+    A case drawn with the env's RNG on ``reset(seed)`` (its failure-instance seed is one draw);
+    ``reset(options={"case_seed": S})`` plays failure instance S instead, whatever
+    ``case_seeds`` (case c of dataset seed s is ``spia_dataset.case_seed(s, c)``: ``evaluate
+    --dataset-seed s --cases LO:HI``).
 
     ## Episode End
     Terminates when every leftover task is scheduled (or no robot can bid); truncates after
@@ -93,6 +97,7 @@ DOC = """
       ``observe_outcomes``, ``case_seeds``, ``masked_action`` and the shaping term.
     * v0, revised with the PettingZoo conventions (issue 15): ``max_cycles`` (truncation), the
       "human" render mode, and a step after the end raises ``EpisodeEndedError``.
+    * v0, revised (issue 26): ``reset(options={"case_seed": S})`` names the case.
     * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's conversion
       of the parallel form, so every agent steps once per cycle (it gave turns to the bidder only),
       rewards arrive at the end of each cycle, and ``raw_env`` wraps ``raw_parallel_env``;
@@ -131,6 +136,13 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
         self.possible_agents = list(AGENTS)
         self._spaces(OBS_SIZE, N_HEURISTICS, high=OBS_HIGH)
         self._np_random, _ = seeding.np_random(None)
+        self._named_case: int | None = None
+
+    def reset(self, seed: int | None = None, options: dict | None = None
+              ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A new episode (``options={"case_seed": S}``: on failure instance S)."""
+        self._named_case = named_case_seed(options)
+        return super().reset(seed, options)
 
     @property
     def _c(self) -> AuctionCore:
@@ -141,8 +153,9 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
     def _new_core(self, seed: int | None) -> AuctionCore:
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
+        seeds = self.case_seeds if self._named_case is None else (self._named_case,)
         return AuctionCore.new(self.profile, self.coa, self._np_random, self.makespan_weight,
-                               self.case_seeds, self.observe_outcomes, self.shaping)
+                               seeds, self.observe_outcomes, self.shaping)
 
     def _reset_info(self) -> dict[str, float]:
         terms = {"reward_efficiency": 0.0, "reward_makespan": 0.0}

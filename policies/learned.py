@@ -25,13 +25,14 @@ from numpy.typing import NDArray
 from sklearn.ensemble import ExtraTreesRegressor
 
 from assemblyzoo.policies.selectors import BaseSelector, IntArray
+from assemblyzoo.policies.single_best import best_heuristic
 
 
 def greedy_portfolio(y: NDArray[np.float64], size: int) -> list[int]:
     """Heuristic ids chosen one by one to maximise the mean per-case best efficiency over the
     portfolio; the first is the single best heuristic. Ties go to the lower id."""
     size = max(1, min(int(size), y.shape[1]))
-    chosen = [int(np.argmax(y.mean(axis=0)))]
+    chosen = [best_heuristic(y)]
     best = y[:, chosen[0]].copy()
     while len(chosen) < size:
         gain = np.maximum(y, best[:, None]).mean(axis=0)

@@ -17,7 +17,11 @@ the expert, later iterations with the current policy; every visited decision wit
 one outcome adds one row per outcome; the regressor is refitted on all rows.
 
 Policy files are JSON (``FORMAT``; trees as plain arrays, no pickle): the feature names, the
-candidate heuristics, the base heuristic and the trees.
+candidate heuristics, the base heuristic and the trees, and (version 2, issue 26) where the
+policy came from: ``training`` (``policies/origin.PolicyOrigin``: profile, rung, seed, cases,
+SBS) and ``assemblyzoo`` (package version, commit). Version 1 files still load, with no origin
+(docs/formats.md#per-decision-policy). ``from_dict`` checks every tree before any is walked:
+children -1 or a later node, split features in range, one finite value per node.
 """
 
 from __future__ import annotations
@@ -47,9 +51,14 @@ from assemblyzoo.planners.scheduling.spia_decisions import (
     outcome_features,
 )
 from assemblyzoo.policies.learned import export_trees
+from assemblyzoo.policies.origin import PolicyOrigin
 
 FORMAT = "assemblyzoo-per-decision-policy"
-VERSION = 1
+VERSION = 2
+#: versions ``from_dict`` reads (1: before provenance, issue 26)
+READABLE_VERSIONS = (1, 2)
+#: the keys of a file that describe where it came from, not what it plays
+ORIGIN_KEYS = ("training", "assemblyzoo")
 
 @dataclass(slots=True)
 class DecisionRows:
@@ -74,8 +83,11 @@ class PerDecisionPolicy:
 
     Parameters: ``base`` (the heuristic finishing the expert's rollouts and winning ties),
     ``candidates`` (heuristic ids tried at each decision), ``n_estimators``,
-    ``min_samples_leaf``, ``random_state``. Fitted: ``tree_arrays_``, ``n_rows_``.
+    ``min_samples_leaf``, ``random_state``. Fitted: ``tree_arrays_``, ``n_rows_``. ``origin``:
+    where it came from (``PolicyOrigin``; None: unknown, e.g. a version 1 file).
     """
+
+    origin: PolicyOrigin | None = None
 
     def __init__(self, base: int = 5, candidates: Sequence[int] = tuple(range(N_HEURISTICS)),
                  n_estimators: int = 30, min_samples_leaf: int = 2,
@@ -143,46 +155,49 @@ class PerDecisionPolicy:
 
     # -- files ----------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
+        """The file's document (version 2): the model, then ``training`` (the origin, null
+        when unknown) and the ``assemblyzoo`` stamp of the code that wrote it."""
+        from assemblyzoo.provenance import provenance
+
         if not hasattr(self, "tree_arrays_"):
             raise RuntimeError("fit the policy before saving it")
+        origin = self.origin
         return {"format": FORMAT, "version": VERSION, "features": list(FEATURES),
                 "base": self.base, "candidates": list(self.candidates),
                 "params": {"n_estimators": self.n_estimators,
                            "min_samples_leaf": self.min_samples_leaf,
                            "random_state": self.random_state},
-                "n_rows": self.n_rows_, "trees": self.tree_arrays_}
+                "n_rows": self.n_rows_, "trees": self.tree_arrays_,
+                "training": None if origin is None else origin.training_dict(),
+                "assemblyzoo": (origin.package if origin is not None and origin.package
+                                else provenance())}
+
+    @staticmethod
+    def model_part(doc: dict[str, Any]) -> dict[str, Any]:
+        """``doc`` without its origin keys: what the policy plays (two runs on the same cases
+        give equal model parts whatever the commit)."""
+        return {k: v for k, v in doc.items() if k not in ORIGIN_KEYS}
 
     @staticmethod
     def from_dict(doc: dict[str, Any]) -> PerDecisionPolicy:
-        """A policy from ``to_dict``'s document; every mismatch raises ``ValueError``."""
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise ValueError(f"not a per-decision policy file (format must be {FORMAT!r})")
-        if doc.get("version") != VERSION:
-            raise ValueError(f"per-decision policy version {doc.get('version')!r} is not "
-                             f"{VERSION}")
-        if doc.get("features") != list(FEATURES):
-            raise ValueError("features: the file's feature names differ from this version's")
-        ids = [doc.get("base"), *doc.get("candidates", [])]
-        if not doc.get("candidates") or not all(isinstance(k, int) and 0 <= k < N_HEURISTICS
-                                                for k in ids):
-            raise ValueError(f"base/candidates: heuristic ids must be ints in "
-                             f"0..{N_HEURISTICS - 1}")
-        trees = doc.get("trees")
-        if not isinstance(trees, list) or not trees:
-            raise ValueError("trees: a non-empty list of trees is required")
+        """A policy from ``to_dict``'s document (version 1 or 2); every mismatch raises
+        ``ValueError`` naming the key (``trees[3].left[5]``)."""
+        _check_header(doc)
+        trees = doc["trees"]
         for i, t in enumerate(trees):
-            n = len(t.get("left", []))
-            if n == 0 or any(len(t.get(k, [])) != n for k in ("right", "feature", "threshold",
-                                                                "value")):
-                raise ValueError(f"trees[{i}]: arrays of unequal length")
-            if any(f >= len(MODEL_FEATURES) for f in t["feature"]):
-                raise ValueError(f"trees[{i}].feature: index out of range")
-            if not np.all(np.isfinite(np.asarray(t["value"], dtype=float))):
-                raise ValueError(f"trees[{i}].value: non-finite leaf value")
+            _check_tree(t, f"trees[{i}]")
         params = doc.get("params", {})
+        if not isinstance(params, dict) or not set(params) <= {
+                "n_estimators", "min_samples_leaf", "random_state"} or not all(
+                _is_int(v) for v in params.values()):
+            raise ValueError("params: integers n_estimators, min_samples_leaf, random_state")
+        if not _is_int(doc.get("n_rows", 0)):
+            raise ValueError("n_rows: an integer")
         pol = PerDecisionPolicy(doc["base"], doc["candidates"], **params)
         pol.tree_arrays_ = trees
         pol.n_rows_ = int(doc.get("n_rows", 0))
+        if doc["version"] >= 2 and doc.get("training") is not None:
+            pol.origin = PolicyOrigin.from_training(doc["training"], doc.get("assemblyzoo"))
         return pol
 
     def save(self, path: str | Path) -> None:
@@ -191,6 +206,87 @@ class PerDecisionPolicy:
     @staticmethod
     def load(path: str | Path) -> PerDecisionPolicy:
         return PerDecisionPolicy.from_dict(json.loads(Path(path).read_text()))
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _check_header(doc: Any) -> None:
+    """Format, version, features, heuristic ids and the list of trees (docs/formats.md)."""
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ValueError(f"not a per-decision policy file (format must be {FORMAT!r})")
+    if doc.get("version") not in READABLE_VERSIONS:
+        raise ValueError(f"per-decision policy version {doc.get('version')!r} is not one this "
+                         f"assemblyzoo reads ({', '.join(map(str, READABLE_VERSIONS))}); "
+                         f"retrain it with this version's `train per-decision`")
+    if doc.get("features") != list(FEATURES):
+        raise ValueError("features: the file's feature names differ from this version's")
+    candidates = doc.get("candidates")
+    ids = [doc.get("base"), *(candidates if isinstance(candidates, list) else [])]
+    if not isinstance(candidates, list) or not candidates or not all(
+            _is_int(k) and 0 <= k < N_HEURISTICS for k in ids):
+        raise ValueError(f"base/candidates: heuristic ids must be ints in "
+                         f"0..{N_HEURISTICS - 1}")
+    trees = doc.get("trees")
+    if not isinstance(trees, list) or not trees:
+        raise ValueError("trees: a non-empty list of trees is required")
+
+
+def _check_tree(t: Any, where: str) -> None:
+    """One exported tree (``learned.export_trees``): five arrays of one length n; children
+    -1 (a leaf, both) or a later node; an inner node's split feature in range; one finite
+    value per node (a regressor's one output). Vectorised: a policy of many deep trees is
+    checked in milliseconds; the message names the first bad entry."""
+    keys = ("left", "right", "feature", "threshold", "value")
+    if not isinstance(t, dict) or set(t) != set(keys):
+        raise ValueError(f"{where}: an object with exactly {', '.join(keys)}")
+    n = len(t["left"]) if isinstance(t["left"], list) else 0
+    for key in keys:
+        if not isinstance(t[key], list) or len(t[key]) != n or n == 0:
+            raise ValueError(f"{where}.{key}: needs {n or 'one or more'} entries, like left")
+    arrays = {k: _integers(t[k], f"{where}.{k}") for k in ("left", "right", "feature")}
+    idx = np.arange(n)
+    for key in ("left", "right"):
+        c = arrays[key]
+        _first_bad(~((c == -1) | ((c > idx) & (c < n))), f"{where}.{key}",
+                   f"a child must be -1 or a later node in 0..{n - 1}")
+    leaf = arrays["left"] == -1
+    _first_bad(leaf != (arrays["right"] == -1), f"{where}.right", "a node has both children "
+               "or neither")
+    n_feat = len(MODEL_FEATURES)
+    f = arrays["feature"]
+    _first_bad(~leaf & ((f < 0) | (f >= n_feat)), f"{where}.feature",
+               f"a split feature must be in 0..{n_feat - 1}")
+    thr = _numbers(t["threshold"], f"{where}.threshold", (n,))
+    _first_bad(~np.isfinite(thr), f"{where}.threshold", "a finite number")
+    value = _numbers(t["value"], f"{where}.value", (n, 1))
+    _first_bad(~np.isfinite(value[:, 0]), f"{where}.value", "one finite number per node")
+
+
+def _integers(values: list[Any], where: str) -> NDArray[np.int64]:
+    """``values`` as int64, or ``ValueError`` when any is not an integer (bools included)."""
+    if not all(_is_int(v) for v in values):
+        bad = next(i for i, v in enumerate(values) if not _is_int(v))
+        raise ValueError(f"{where}[{bad}]: an integer, got {values[bad]!r}")
+    return np.asarray(values, dtype=np.int64)
+
+
+def _numbers(values: list[Any], where: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``values`` as float64 of ``shape`` (``ValueError`` naming ``where`` otherwise)."""
+    try:
+        out = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        out = np.empty(0)
+    if out.shape != shape or any(isinstance(v, bool) for v in values):
+        what = "numbers" if len(shape) == 1 else "one-number lists [v]"
+        raise ValueError(f"{where}: {shape[0]} {what}")
+    return out
+
+
+def _first_bad(bad: NDArray[np.bool_], where: str, why: str) -> None:
+    if bad.any():
+        raise ValueError(f"{where}[{int(np.flatnonzero(bad)[0])}]: {why}")
 
 
 def _flatten(trees: list[dict[str, list[Any]]]) -> tuple[NDArray, ...]:

@@ -9,6 +9,11 @@ more heuristics than the envs have (``n_heuristics`` > ``N_HEURISTICS``, so ever
 of the envs' 0..31), a parameter of the wrong type (``params.n_clusters: "4"``) and a
 scaling whose ``high`` is below its ``low``. A loaded selector chooses exactly as the one
 that was saved.
+
+Version 2 (issue 26) adds where the selector came from: ``training`` names the cases
+(``policies/origin.PolicyOrigin``: profile, rung, seed, first case, count, the SBS of those
+cases) and ``assemblyzoo`` the package version and commit. Version 1 files still load; their
+origin is what their ``training`` says (``origin_``, None without one).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from assemblyzoo.errors import CellSchemaError
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.policies.features import MinMaxScaling, feature_columns
 from assemblyzoo.policies.learned import ForestSelector
+from assemblyzoo.policies.origin import PolicyOrigin
 from assemblyzoo.policies.selectors import (
     AxisAlignedSelector,
     BaseSelector,
@@ -35,6 +41,7 @@ from assemblyzoo.policies.selectors import (
 from assemblyzoo.validation import json_path, load_schema, reject_nonfinite
 
 FORMAT = "assemblyzoo-selector-policy"
+VERSION = 2
 #: method name in the file -> selector class
 METHODS: dict[str, type[BaseSelector]] = {
     "sbs": SingleBestSelector, "random": RandomSelector, "kmeans": KMeansSelector,
@@ -56,7 +63,11 @@ def _jsonable(v: Any) -> Any:
 
 def policy_to_dict(selector: BaseSelector, training: dict[str, Any] | None = None,
                    ) -> dict[str, Any]:
-    """The JSON document of a fitted selector (round-trips through ``policy_from_dict``)."""
+    """The JSON document of a fitted selector (round-trips through ``policy_from_dict``);
+    ``training`` is its origin (``PolicyOrigin.training_dict()`` and the selector's
+    ``lambda``), stamped with the package version and commit (``assemblyzoo``)."""
+    from assemblyzoo.provenance import provenance
+
     method = next((m for m, cls in METHODS.items() if type(selector) is cls), None)
     if method is None:
         raise TypeError(f"{type(selector).__name__} cannot be saved; savable: {list(METHODS)}")
@@ -81,13 +92,27 @@ def policy_to_dict(selector: BaseSelector, training: dict[str, Any] | None = Non
     n_feat = int(s.n_features_in_)
     names = feature_columns() if n_feat == len(feature_columns()) else [
         f"x{j}" for j in range(n_feat)]
-    doc = {"format": FORMAT, "version": 1, "method": method, "feature_names": names,
+    doc = {"format": FORMAT, "version": VERSION, "method": method, "feature_names": names,
            "n_heuristics": int(s.n_heuristics_), "scaling": s.scaling_.to_dict(),
            "params": {k: _jsonable(v) for k, v in selector.get_params().items()},
            "state": state}
     if training is not None:
         doc["training"] = training
+    origin = getattr(selector, "origin_", None)
+    doc["assemblyzoo"] = (origin.package if origin is not None and origin.package
+                          else provenance())
     return doc
+
+
+def policy_origin(doc: dict[str, Any]) -> PolicyOrigin | None:
+    """Where a validated policy document came from (None: a file without ``training``)."""
+    if doc.get("training") is None:
+        return None
+    try:
+        return PolicyOrigin.from_training(doc["training"], doc.get("assemblyzoo"))
+    except ValueError as exc:
+        field, _, why = str(exc).partition(": ")
+        raise PolicySchemaError(field, why) from None
 
 
 def _check_ids(ids: list[int], n: int, field: str) -> None:
@@ -217,6 +242,7 @@ def policy_from_dict(doc: Any) -> BaseSelector:
     elif method == "forest":
         sel.portfolio_ = np.asarray(st["portfolio"], dtype=np.int64)
         sel.tree_arrays_ = st["trees"]
+    sel.origin_ = policy_origin(doc)
     return sel
 
 

@@ -18,6 +18,7 @@ from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
 
 from assemblyzoo.policies.features import MinMaxScaling, check_xy
+from assemblyzoo.policies.single_best import best_heuristic
 from assemblyzoo.policies.sparse_regression import (
     DEFAULT_LAMBDAS,
     SparseEfficiencyModel,
@@ -60,10 +61,11 @@ class BaseSelector(BaseEstimator):
 
 class SingleBestSelector(BaseSelector):
     """SBS: the heuristic with the highest mean training efficiency, for every case
-    (seed B Table 5.6 "Single Top Heuristic"; the thesis finds M28 = id 27)."""
+    (seed B Table 5.6 "Single Top Heuristic"; the thesis finds M28 = id 27), chosen by
+    ``single_best.best_heuristic``, the one SBS rule of every command."""
 
     def _fit(self, z: NDArray[np.float64], y: NDArray[np.float64]) -> None:
-        self.heuristic_ = int(np.argmax(y.mean(axis=0)))
+        self.heuristic_ = best_heuristic(y)
 
     def _select(self, z: NDArray[np.float64]) -> IntArray:
         return np.full(z.shape[0], self.heuristic_, dtype=np.int64)

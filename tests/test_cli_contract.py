@@ -69,6 +69,15 @@ def _raise(target: str, exc: BaseException) -> Callable[[Path, pytest.MonkeyPatc
     return setup
 
 
+def _interrupt_in_compiled_code() -> SystemError:
+    """What Ctrl-C inside a numba function raises: ``SystemError`` caused by the
+    ``KeyboardInterrupt`` (``cli.interrupted``)."""
+    err = SystemError("CPUDispatcher(<function best_bid>) returned a result with an exception "
+                      "set")
+    err.__cause__ = KeyboardInterrupt()
+    return err
+
+
 def _no_ray_cluster(_: Path, mp: pytest.MonkeyPatch) -> None:
     """``ray.init(address="auto")`` as on a machine without a running cluster (patched, so
     that a cluster some other test started cannot answer)."""
@@ -117,14 +126,59 @@ def _clash_schedule(tmp: Path, _: pytest.MonkeyPatch) -> None:
               for n, pts in plans.items()]
     doc = {"cell": {"robots": [{"name": r.name, "base": list(r.base), "reach": r.reach,
                                 "side": r.side} for r in cell.robots],
-                    "d_ee": 2.0, "alpha": 1.5, "holes": []},
-           "tasks": [], "robots": robots, "metrics": {}}
+                    "d_ee": 2.0, "alpha": 1.5, "holes": [], "name": "wing-coa1"},
+           "meta": {"coa": 1}, "tasks": [], "robots": robots, "metrics": {}}
     (tmp / "clash.json").write_text(json.dumps(doc))
+
+
+def _a_schedule(name: str, broken: str = "") -> Callable[[Path, pytest.MonkeyPatch], None]:
+    """A small schedule file of the mock wing (version 2, COA 1): r_b1 drills hole 1, r_b2
+    hole 2. ``broken``: ``undrilled`` leaves hole 2 undrilled, ``unknown`` adds an interval of
+    a task 7 that is not in tasks, ``custom`` makes it a version-2 file of a custom cell (no
+    COA, no elements: nothing to build a 3D scene from)."""
+    def setup(tmp: Path, _: pytest.MonkeyPatch) -> None:
+        from assemblyzoo.envs.wing.geometry import wing_cell
+
+        holes = [{"id": i, "x": x, "y": y, "service_time": 30.0, "tool": "3/8"}
+                 for i, x, y in ((1, 4.0, 2.0), (2, 20.0, 3.0))]
+
+        def drill(task: int, x: float, y: float) -> list[dict]:
+            return [{"kind": "task", "task": task, "start": 0.0, "end": 30.0, "x": x, "y": y,
+                     "radius": 0.0}]
+        timelines = {"r_b1": drill(1, 4.0, 2.0),
+                     "r_t1": [], "r_b2": [] if broken == "undrilled" else drill(2, 20.0, 3.0),
+                     "r_t2": drill(7, 20.0, 8.0) if broken == "unknown" else []}
+        custom = broken == "custom"
+        doc = {"format": "assemblyzoo.wing_schedule/2", "meta": {"coa": None if custom else 1},
+               "cell": {"name": "my-wing" if custom else "wing-coa1", "d_ee": 2.0,
+                        "alpha": 1.5, "holes": holes,
+                        "robots": [{"name": r.name, "base": list(r.base), "reach": r.reach,
+                                    "side": r.side} for r in wing_cell(1).robots]},
+               "tasks": [dict(h, radius=0.0, holes=[h["id"]]) for h in holes],
+               "robots": [{"name": n, "timeline": t} for n, t in timelines.items()],
+               "metrics": {}}
+        (tmp / name).write_text(json.dumps(doc))
+    return setup
+
+
+def _far_pair_cell(tmp: Path, _: pytest.MonkeyPatch) -> None:
+    """A custom cell whose second robot pair stands 200 ft down the span, reaching no hole."""
+    from assemblyzoo.envs.wing.custom_cell import cell_to_dict
+    from assemblyzoo.envs.wing.geometry import wing_cell
+
+    doc = cell_to_dict(wing_cell(1))
+    doc["holes"] = [h for h in doc["holes"] if h["x"] <= 8.0]
+    for r in doc["robots"]:
+        if r["pair"] == 1:
+            r["base"] = [200.0, r["base"][1]]
+    (tmp / "far.json").write_text(json.dumps(doc))
 
 
 def pending(owner: str) -> pytest.MarkDecorator:
     return pytest.mark.xfail(strict=False, reason=f"pending {owner}")
 
+
+from tests.policy_files import per_decision_file  # noqa: E402  (issue 26 B's setups)
 
 D = "dataset spia --cases 5 --out {tmp}/d.parquet"
 PD = "train per-decision --cases 3 --iterations 1 --chunk 1 --out {tmp}/pd.json"
@@ -343,6 +397,187 @@ CASES = [
                  id="report-incomplete-run"),
     pytest.param(Bad("report --run {tmp}/m --from {tmp}/none", 2, r"none: no such file"),
                  id="report-from-missing"),
+    # -- issue 26 (A): schedule, verify, render -----------------------------------------
+    pytest.param(Bad("schedule wing --heuristic 3 --out {tmp}/s.json", 2,
+                     r"--heuristic applies to --method spia, not two-stage", ("s.json",)),
+                 id="schedule-heuristic-without-spia"),
+    pytest.param(Bad("schedule wing --method greedy --time-limit 5 --out {tmp}/s.json", 2,
+                     r"--time-limit applies to --method optimum, not greedy", ("s.json",)),
+                 id="schedule-time-limit-without-optimum"),
+    pytest.param(Bad("schedule wing --cell-file {tmp}/far.json --coa 2 --out {tmp}/s.json", 2,
+                     r"--coa does not apply with --cell-file", ("s.json", "far.json"),
+                     _far_pair_cell), id="schedule-coa-with-cell-file"),
+    pytest.param(Bad("schedule wing --cell-file {tmp}/far.json --out {tmp}/s.json", 2,
+                     r"robot pair 1 \(r_b2, r_t2\): .*reach no hole", ("s.json", "far.json"),
+                     _far_pair_cell), id="schedule-pair-reaches-no-hole"),
+    pytest.param(Bad("schedule wing --seed -1 --out {tmp}/s.json", 2,
+                     r"--seed: a seed is an integer >= 0", ("s.json",)),
+                 id="schedule-negative-seed"),
+    pytest.param(Bad("schedule wing --out {tmp}/s", 2, r"--out .*s is a folder", ("s",),
+                     _write("s/keep.txt", "x")), id="schedule-out-is-a-folder"),
+    pytest.param(Bad("schedule wing --out {tmp}/f.txt/s.json", 2,
+                     r"--out .*f\.txt is a file, not a folder", ("f.txt",), _write("f.txt", "x")),
+                 id="schedule-out-under-a-file"),
+    pytest.param(Bad("verify wing {tmp}/s.json --max-frames -5", 2,
+                     r"--max-frames: must be >= 1", ("s.json",), _a_schedule("s.json")),
+                 id="verify-max-frames-negative"),
+    pytest.param(Bad("verify wing {tmp}/s.json --standoff -1", 2,
+                     r"--standoff: must be in \[0, 0\.05\] m", ("s.json",), _a_schedule("s.json")),
+                 id="verify-standoff-negative"),
+    pytest.param(Bad("verify wing {tmp}/s.json --quiet", 1, r"s\.json: hole 2 is never drilled",
+                     ("s.json",), _a_schedule("s.json", "undrilled")),
+                 id="verify-hole-never-drilled"),
+    pytest.param(Bad("verify wing {tmp}/s.json --quiet", 1,
+                     r"s\.json: r_t2 at 0 s: task 7 is not in tasks", ("s.json",),
+                     _a_schedule("s.json", "unknown")), id="verify-unknown-task"),
+    pytest.param(Bad("verify wing {tmp}/s.json --quiet --json {tmp}/v.json", 2,
+                     r"s\.json: cell\.holes\[0\]\.element: missing", ("s.json", "v.json"),
+                     _a_schedule("s.json", "custom")), id="verify-custom-cell-without-elements"),
+    pytest.param(Bad("render wing --out {tmp}/x.jpg", 2, r"--out .*x\.jpg: expected a \.png",
+                     ("x.jpg",)), id="render-out-not-png"),
+    pytest.param(Bad("render wing --schedule {tmp}/s.json --video {tmp}/v.avi", 2,
+                     r"--video .*v\.avi: expected a \.mp4", ("v.avi", "s.json"),
+                     _a_schedule("s.json")), id="render-video-not-mp4"),
+    pytest.param(Bad("render wing --seed 3 --out {tmp}/x.png", 2, r"--seed is for the chair",
+                     ("x.png",)), id="render-seed-on-wing"),
+    pytest.param(Bad("render wing --schedule {tmp}/s.json --coa 3 --out {tmp}/x.png", 2,
+                     r"--coa does not apply with --schedule", ("x.png", "s.json"),
+                     _a_schedule("s.json")), id="render-coa-with-schedule"),
+    pytest.param(Bad("render wing --schedule {tmp}/s.json --rails --out {tmp}/x.png", 2,
+                     r"--rails does not apply with --schedule", ("x.png", "s.json"),
+                     _a_schedule("s.json")), id="render-rails-with-schedule"),
+    pytest.param(Bad("render chair --coa 2 --out {tmp}/x.png", 2,
+                     r"--coa is for the wing cell, not chair", ("x.png",)),
+                 id="render-coa-on-chair"),
+    pytest.param(Bad("render wing --time 5 --out {tmp}/x.png", 2, r"--time replays a schedule",
+                     ("x.png",)), id="render-time-without-schedule"),
+    pytest.param(Bad("render wing --frames 10 --out {tmp}/x.png", 2,
+                     r"--frames counts the frames of --video", ("x.png",)),
+                 id="render-frames-without-video"),
+    pytest.param(Bad("render wing --camera side --out {tmp}/x.png", 2,
+                     r"--camera: invalid choice: 'side'", ("x.png",)), id="render-unknown-camera"),
+    pytest.param(Bad("render wing --schedule {tmp}/s.json --out {tmp}/x.png", 2,
+                     r"--schedule .*s\.json: cell\.holes\[0\]\.element", ("x.png", "s.json"),
+                     _a_schedule("s.json", "custom")), id="render-custom-cell-without-elements"),
+    # -- issue 26 (B): policy files, evaluate, train --------------------------------------
+    pytest.param(Bad(EV + " --policy {tmp}/m.zip", 2, r"m\.zip: not a readable SB3 model zip",
+                     ("e.json", "m.zip"), _write("m.zip", b"PK\x03\x04\x14\x00\x00truncated")),
+                 id="evaluate-truncated-sb3-zip"),
+    pytest.param(Bad(EV + " --policy {tmp}/pd.json", 2,
+                     r"policy file .*pd\.json: trees\[0\]\.left\[\d+\]: a child",
+                     ("e.json", "pd.json"), per_decision_file("pd.json", bad_child=True)),
+                 id="evaluate-per-decision-tree-index-out-of-range"),
+    pytest.param(Bad(EV + " --policy {tmp}/pd.json", 2,
+                     r"pd\.json does not match wing_auction_v0: it was trained on ch5-2 cases",
+                     ("e.json", "pd.json"), per_decision_file("pd.json", "ch5-2")),
+                 id="evaluate-policy-of-another-profile"),
+    pytest.param(Bad(EV + " --seed -1", 2, r"--seed: a seed is an integer >= 0, got -1",
+                     ("e.json",)), id="evaluate-negative-seed"),
+    pytest.param(Bad("evaluate --env chair_assembly_v0 --policy random --case-seeds 3,4 "
+                     "--json {tmp}/e.json", 2, r"--case-seeds applies to the wing envs",
+                     ("e.json",)), id="evaluate-case-seeds-off-the-wing"),
+    pytest.param(Bad("evaluate --env assemblyzoo/ChairAnytime-v0 --policy random --profile "
+                     "ch5-2 --json {tmp}/e.json", 2, r"--profile applies to the wing envs",
+                     ("e.json",)), id="evaluate-profile-off-the-wing"),
+    pytest.param(Bad(EV + " --cases 0:3", 2, r"--cases needs --dataset-seed", ("e.json",)),
+                 id="evaluate-cases-without-dataset-seed"),
+    pytest.param(Bad(EV + " --dataset-seed 0 --cases 3:1", 2, r"--cases: LO must be below HI",
+                     ("e.json",)), id="evaluate-cases-empty"),
+    pytest.param(Bad(EV + " --case-seeds 3,4", 2, r"--episodes does not apply with named cases",
+                     ("e.json",)), id="evaluate-episodes-with-named-cases"),
+    pytest.param(Bad(EV + " --allow-mismatch", 2, r"--allow-mismatch applies to a policy file",
+                     ("e.json",)), id="evaluate-allow-mismatch-without-a-file"),
+    pytest.param(Bad(PD.replace("{tmp}/pd.json", "{tmp}/d.json"), 2, r"--out .*d\.json is a "
+                     r"folder", ("d.json", "d.json.tmp", "d.json.parts"),
+                     _write("d.json/keep.txt", "x")), id="train-per-decision-out-is-a-folder"),
+    pytest.param(Bad(PD.replace("{tmp}/pd.json", "{tmp}/x.json.parts/manifest.json"), 2,
+                     r"--out .*inside .*x\.json\.parts/", ("x.json.parts",),
+                     _write("x.json.parts/manifest.json", '{"seed": 0}')),
+                 id="train-per-decision-out-inside-parts"),
+    pytest.param(Bad(PD.replace("pd.json", "pd.txt"), 2, r"--out .*pd\.txt: expected a \.json",
+                     ("pd.txt", "pd.txt.parts")), id="train-per-decision-out-not-json"),
+    pytest.param(Bad(PD + " --seed -1", 2, r"--seed: a seed is an integer >= 0",
+                     ("pd.json", "pd.json.parts")), id="train-per-decision-negative-seed"),
+    pytest.param(Bad(PD + " --rl-steps 100", 2, r"--rl-steps applies with --rl-out",
+                     ("pd.json", "pd.json.parts")), id="train-per-decision-rl-steps-without-rl"),
+    pytest.param(Bad(PD + " --rl-out {tmp}/x.zip.parts/m.zip", 2, r"--rl-out .*inside",
+                     ("pd.json", "pd.json.parts", "x.zip.parts")),
+                 id="train-per-decision-rl-out-inside-parts"),
+    pytest.param(Bad("train selector --data {tmp}/d.parquet --method forest --lambda 2 --out "
+                     "{tmp}/p.json", 2, r"--lambda applies to the kmeans and axis methods",
+                     ("p.json", "d.parquet"), _write("d.parquet", b"")),
+                 id="train-selector-lambda-with-forest"),
+    pytest.param(Bad("train selector --data {tmp}/d.parquet --method axis --n-clusters 3 --out "
+                     "{tmp}/p.json", 2, r"--n-clusters applies to the kmeans methods",
+                     ("p.json", "d.parquet"), _write("d.parquet", b"")),
+                 id="train-selector-clusters-with-axis"),
+    pytest.param(Bad("train selector --data {tmp}/d.parquet --seed -1 --out {tmp}/p.json", 2,
+                     r"--seed: a seed is an integer >= 0", ("p.json",), _write("d.parquet", b"")),
+                 id="train-selector-negative-seed"),
+    pytest.param(Bad("train selector --data {tmp}/d.parquet --out {tmp}/p", 2,
+                     r"--out .*p: expected a \.json", ("p", "d.parquet"),
+                     _write("d.parquet", b"")), id="train-selector-out-not-json"),
+    pytest.param(Bad("train rl --seed -1 --out {tmp}/rl", 2, r"--seed: a seed is an integer",
+                     ("rl",)), id="train-rl-negative-seed"),
+    pytest.param(Bad("train rl --out {tmp}/x.parts/rl", 2, r"--out .*inside .*x\.parts/",
+                     ("x.parts",)), id="train-rl-out-inside-parts"),
+    pytest.param(Bad("bench per-decision --cases 2 --seed -1 --json {tmp}/b.json", 2,
+                     r"--seed: a seed is an integer >= 0", ("b.json",)),
+                 id="bench-per-decision-negative-seed"),
+    pytest.param(Bad("bench per-decision --cases 2 --optimum-limit 5 --json {tmp}/b.json", 2,
+                     r"--optimum-limit applies with --optimum-cases", ("b.json",)),
+                 id="bench-per-decision-optimum-limit-alone"),
+    pytest.param(Bad("bench per-decision --cases 2 --optimum-cases 5 --json {tmp}/b.json", 2,
+                     r"--optimum-cases is 5, more than the 2 held-out cases", ("b.json",)),
+                 id="bench-per-decision-more-optimum-cases-than-cases"),
+    pytest.param(Bad("schedule wing --method spia --base 3 --out {tmp}/s.json", 2,
+                     r"--base applies to --method rollout, not spia", ("s.json",)),
+                 id="schedule-base-without-rollout"),
+    # -- issue 26 (C): seeds, --json, Ctrl-C, bench ---------------------------------------
+    pytest.param(Bad("bench spia --cases 2", 130, r"^interrupted$", (),
+                     _raise("assemblyzoo.cli.build_parser", KeyboardInterrupt())),
+                 id="interrupted-while-parsing"),
+    pytest.param(Bad("plan stairs-2 --out {tmp}/p.txt", 2, r"--out .*p\.txt: expected a \.json",
+                     ("p.txt",)), id="plan-out-not-json"),
+    pytest.param(Bad("plan stairs-2 --out {tmp}/p", 2, r"--out .*p is a folder", ("p",),
+                     _write("p/keep.txt", "x")), id="plan-out-is-a-folder"),
+    pytest.param(Bad("bench spia --cases 2 --seed -1 --json {tmp}/b.json", 2,
+                     r"--seed: a seed is an integer >= 0, got -1", ("b.json",)),
+                 id="bench-spia-negative-seed"),
+    pytest.param(Bad(D + " --seed -3", 2, r"--seed: a seed is an integer >= 0",
+                     ("d.parquet", "d.parquet.parts")), id="dataset-negative-seed"),
+    pytest.param(Bad("run --seed -1 --out {tmp}/m", 2, r"--seed: a seed is an integer >= 0",
+                     ("m",)), id="run-negative-seed"),
+    pytest.param(Bad("plan chair --seed -2 --out {tmp}/p.json", 2,
+                     r"--seed: a seed is an integer >= 0", ("p.json",)),
+                 id="plan-negative-seed"),
+    pytest.param(Bad("bench scaling --family --problems stairs-2 --json {tmp}/b.json", 2,
+                     r"--problems does not apply with --family", ("b.json",)),
+                 id="bench-scaling-problems-with-family"),
+    pytest.param(Bad("bench spia --cases 2 --json {tmp}/d.parquet.parts/manifest.json", 2,
+                     r"--json .*inside .*d\.parquet\.parts/, the finished parts of another run",
+                     ("d.parquet.parts/manifest.json",),
+                     _write("d.parquet.parts/manifest.json", '{"seed": 0}')),
+                 id="json-inside-another-runs-parts"),
+    pytest.param(Bad("bench spia --cases 2 --json {tmp}/out", 2, r"--json .*out is a folder",
+                     ("out",), _write("out/keep.txt", "x")), id="json-is-a-folder"),
+    pytest.param(Bad("bench spia --cases 2 --json {tmp}/f.txt/b.json", 2,
+                     r"--json .*f\.txt is a file, not a folder", ("f.txt",),
+                     _write("f.txt", "x")), id="json-under-a-file"),
+    pytest.param(Bad(D.replace("d.parquet", "d.csv"), 2, r"--out .*d\.csv: expected a \.parquet",
+                     ("d.csv", "d.csv.parts")), id="dataset-out-not-parquet"),
+    pytest.param(Bad(D.replace("{tmp}/d.parquet", "{tmp}/x.parquet.parts/d.parquet"), 2,
+                     r"inside .*x\.parquet\.parts/", ("x.parquet.parts",),
+                     _write("x.parquet.parts/manifest.json", '{"seed": 0}')),
+                 id="dataset-out-inside-parts"),
+    pytest.param(Bad(D, 130, r"^interrupted.*--resume", ("d.parquet",),
+                     _raise("assemblyzoo.training.backends.dataset.generate_dataset",
+                            _interrupt_in_compiled_code())),
+                 id="dataset-interrupted-in-compiled-code"),
+    pytest.param(Bad(PD, 130, r"^interrupted; .*--resume to continue", ("pd.json",),
+                     _raise("assemblyzoo.training.per_decision_train.train_per_decision",
+                            _interrupt_in_compiled_code())),
+                 id="train-per-decision-interrupted-in-compiled-code"),
     # -- the console script itself -------------------------------------------------------
     pytest.param(Bad("nope", 2, r"invalid choice: 'nope'"), id="unknown-command"),
     pytest.param(Bad("--bogus run", 2, r"unrecognized arguments: --bogus"),

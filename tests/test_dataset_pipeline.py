@@ -238,8 +238,8 @@ def test_cli__mismatched_resume_is_a_usage_error(small_chunks, tmp_path, capsys)
     assert len(message.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("bad, named", [(("--workers", "0"), "--workers must be >= 1"),
-                                        (("--cases", "0"), "--cases must be >= 1"),
+@pytest.mark.parametrize("bad, named", [(("--workers", "0"), "--workers: must be >= 1"),
+                                        (("--cases", "0"), "--cases: must be >= 1"),
                                         (("--address", "auto"), "--address is for the ray"),
                                         (("--out", "."), "--out . is a folder")])
 def test_cli__bad_options_are_usage_errors(tmp_path, capsys, bad, named):

@@ -3,6 +3,7 @@ partitions (planners/scheduling/leftover.py, envs/wing/two_stage.py)."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 
@@ -50,13 +51,19 @@ def _initial(plan, seed):
     m = Market(cities.service_time, cities.x, cities.y, cities.radius, ability,
                np.full(cell.n_robots, nominal.end), cell.beta, cell.separation_threshold)
     seqs, stats = initial_leftover_schedule(m, ability, cities.owner, plan.leftover_start_x,
-                                            cell.separation_threshold)
+                                            cell.separation_threshold, cities.extended)
     return cities, m, seqs, stats
 
 
+@functools.cache
+def _spanwise_plan(coa):
+    return nominal_plan(wing_cell(coa), PlanParams(relegation="spanwise-band"))
+
+
+@pytest.mark.parametrize("relegation", ["middle-spar", "spanwise-band"])
 @pytest.mark.parametrize("coa", [1, 2, 3, 4, 5])
-def test_initial_leftover_schedule__relegated_start_is_conflict_free(coa):
-    plan = plan_for(coa)
+def test_initial_leftover_schedule__relegated_start_is_conflict_free(coa, relegation):
+    plan = plan_for(coa) if relegation == "middle-spar" else _spanwise_plan(coa)
     assert plan.params.overlap_fraction > 0 and plan.relegated.any()
     fallbacks = 0
     for seed in range(50):
@@ -117,7 +124,7 @@ def test_initial_leftover_schedule__repairs_a_colliding_start():
 
 
 def test_nominal_plan__relegates_compact_blocks_of_the_overlap_region_both_pairs_reach():
-    plan = plan_for(1)
+    plan = _spanwise_plan(1)  # the spanwise band on the pair boundary
     cell, params = plan.cell, plan.params
     ability = cell.ability()
     rel = np.flatnonzero(plan.relegated)
@@ -140,11 +147,17 @@ def test_nominal_plan__without_relegation_has_no_relegated_holes():
     assert len(leftover_cities(plan, ())) == 0
 
 
-def test_leftover_cities__each_city_belongs_to_its_holes_extended_partition():
-    plan = plan_for(3)
+@pytest.mark.parametrize("relegation", ["middle-spar", "spanwise-band"])
+def test_leftover_cities__each_city_belongs_to_its_holes_extended_partition(relegation):
+    # the middle spar's band is given out per case (tests/test_middle_spar.py): every other
+    # city stays with the robot whose partition holds it
+    plan = plan_for(3) if relegation == "middle-spar" else _spanwise_plan(3)
     nominal = execute_nominal(plan, sample_failures("ch4-1", 4, np.random.default_rng(3)))
     cities = leftover_cities(plan, nominal.skipped_runs)
-    for holes, owner in zip(cities.holes, cities.owner, strict=True):
+    band = np.zeros(len(cities), bool) if cities.extended is None else cities.extended
+    assert band.any() == (relegation == "middle-spar")
+    for holes, owner in zip(np.array(cities.holes, dtype=object)[~band], cities.owner[~band],
+                            strict=True):
         assert (plan.extended_labels[holes] == owner).all()
 
 

@@ -68,14 +68,17 @@ def test_main_job__summary_states_the_per_decision_headline(job) -> None:
     for profile, h in head.items():
         r = result["per_decision"]["profiles"][profile]
         for k, m in h["methods"].items():
-            assert m["efficiency_mean"] == r["methods"][k]["efficiency_mean"]
+            on = r["optimum"]["methods"] if k == "optimum" else r["methods"]  # its own cases
+            assert m["efficiency_mean"] == on[k]["efficiency_mean"]
             assert m["efficiency_ci95"] > 0
+        assert "optimum" not in r["methods"]  # never beside means over every case
         same = r["optimum"]["method_efficiency_mean"]
         assert h["methods"]["sbs"]["gap_to_optimum"] == pytest.approx(
             same["optimum"] - same["sbs"])
         assert h["methods"]["optimum"]["gap_to_optimum"] == 0
     text = format_summary(result)
     assert "Per-decision ch5-1 (4 held-out cases; CP-SAT on 2" in text
+    assert "CP-SAT (its 2 cases)" in text
     assert f"SBS (id {head['ch5-1']['sbs_heuristic']})" in text
     md = (Path(args.out) / "report.md").read_text()
     summary = md[md.index("## Summary"):md.index("## ", md.index("## Summary") + 3)]

@@ -1,5 +1,7 @@
 """Seed B Algorithm 1 on hand-worked markets."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -104,3 +106,39 @@ def test_market_optimise__balances_without_breaking_separation(seed):
     if before >= 3.0:
         assert min_separation(tls(new)) >= 3.0
     assert np.std(utilities(m, new)) <= np.std(utilities(m, seqs)) + 1e-12 or stats.sales == 0
+
+
+def test_margin_test__a_lower_offer_sells_under_the_buyer_reading_only():
+    # seed B §3.3.2, Alg. 1 lines 13-14 and 29: r0's two 100 s cities have no able buyer, so
+    # m* steps down to r1's offer of c2 (m* = 20 * 120/330 + 0.6 = 7.87). Bought by r2, r2's
+    # margin becomes 20 * 70/330 + 0.6 = 4.84 < m* (buyer reading: sold); the whole schedule's
+    # largest margin stays r0's 20 * 200/330 + 1 = 13.12 > m* (old reading: no sale).
+    ability = [[1, 1, 0, 0, 0], [0, 0, 1, 1, 0], [0, 0, 1, 0, 1]]
+    base = _market([100, 100, 60, 60, 10], [0, 1, 50, 60, 100], 3, ability=ability)
+    seqs = [[0, 1], [2, 3], [4]]
+    buyer = dataclasses.replace(base, margin_test="buyer")
+    old = dataclasses.replace(base, margin_test="schedule")
+    stats = MarketStats()
+    new, sold = sell_one(buyer, seqs, stats)
+    assert sold and new[1] == [3] and sorted(new[2]) == [2, 4] and stats.margins_tried == 3
+    stats = MarketStats()
+    assert sell_one(old, seqs, stats) == (seqs, False)
+    assert stats.margins_tried >= 3 and stats.buyers_checked >= 1
+    assert Market.__dataclass_fields__["margin_test"].default == "buyer"
+
+
+def test_clearance__d_ee_sells_a_placement_alpha_d_ee_refuses():
+    # the only placement keeps 2.5 ft between the buyer's c0 (x = 17.5) and the seller's c1
+    # (x = 20): at least d_ee = 2 ft (§3.3.3) but less than alpha d_ee = 3 ft (Alg. 1 line 22)
+    base = _market([100, 100, 10], [17.5, 20.0, 22.5], 2)
+    seqs = [[0, 1], [2]]
+    assert sell_one(dataclasses.replace(base, clearance="alpha-d-ee"), seqs,
+                    MarketStats()) == (seqs, False)
+    new, sold = sell_one(dataclasses.replace(base, clearance="d-ee"), seqs, MarketStats())
+    assert sold and new[0] == [1] and sorted(new[1]) == [0, 2]
+
+
+@pytest.mark.parametrize("kwargs", [{"margin_test": "seller"}, {"clearance": "3ft"}])
+def test_market__rejects_an_unknown_reading(kwargs):
+    with pytest.raises(ValueError):
+        dataclasses.replace(_market([1.0], [0.0], 1), **kwargs)

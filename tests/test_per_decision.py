@@ -91,6 +91,150 @@ def test_per_decision_policy__file_round_trips_and_rejects_bad_files(trained, tm
             PerDecisionPolicy.from_dict(bad)
 
 
+def _with_tree(doc: dict, key: str, i: int, value) -> dict:
+    out = json.loads(json.dumps(doc))
+    out["trees"][0][key][i] = value
+    return out
+
+
+def test_per_decision_policy__a_tree_that_would_crash_mid_run_is_refused_naming_it(trained):
+    """Issue 26: an out-of-range child or feature gave an IndexError mid-episode; from_dict
+    now checks every tree before any is walked, naming the first bad entry."""
+    policy, _ = trained
+    doc = policy.to_dict()
+    n = len(doc["trees"][0]["left"])
+    inner = next(i for i, c in enumerate(doc["trees"][0]["left"]) if c >= 0)
+    leaf = doc["trees"][0]["left"].index(-1)
+    for bad, match in (
+            (_with_tree(doc, "left", inner, n + 5), rf"trees\[0\]\.left\[{inner}\]: a child"),
+            (_with_tree(doc, "right", inner, inner), rf"trees\[0\]\.right\[{inner}\]"),
+            (_with_tree(doc, "left", leaf, n - 1), r"trees\[0\]\.(left|right)\["),
+            (_with_tree(doc, "feature", inner, len(MODEL_FEATURES)),
+             rf"trees\[0\]\.feature\[{inner}\]: a split feature"),
+            (_with_tree(doc, "feature", inner, 1.5), rf"trees\[0\]\.feature\[{inner}\]"),
+            (_with_tree(doc, "value", 0, [1.0, 2.0]), r"trees\[0\]\.value"),
+            (_with_tree(doc, "threshold", inner, "x"), r"trees\[0\]\.threshold"),
+            (dict(doc, trees=[{"left": [-1]}]), r"trees\[0\]: an object with exactly"),
+            (dict(doc, trees=["x"]), r"trees\[0\]"),
+            (dict(doc, params={"n_estimators": "3"}), "params"),
+            (dict(doc, training={"seed": -1}), r"training\.seed")):
+        with pytest.raises(ValueError, match=match):
+            PerDecisionPolicy.from_dict(bad)
+
+
+def test_per_decision_policy__version_2_carries_its_origin_version_1_still_loads(trained):
+    """The file says where it came from (training cases, SBS, code); a version 1 file, from
+    before issue 26, loads with no origin and plays the same."""
+    from assemblyzoo.policies.origin import PolicyOrigin
+    from assemblyzoo.policies.single_best import SingleBest
+    from assemblyzoo.provenance import provenance
+
+    policy, _ = trained
+    doc = policy.to_dict()
+    assert doc["version"] == 2 and doc["training"] is None
+    assert doc["assemblyzoo"] == provenance()
+    eff = np.random.default_rng(0).random((4, 32))
+    policy.origin = PolicyOrigin("ch5-2", "S", 3, 200, 4, SingleBest.of(eff, "ch5-2", 3, 200),
+                                 package=provenance())
+    try:
+        back = PerDecisionPolicy.from_dict(policy.to_dict())
+    finally:
+        policy.origin = None
+    assert back.origin.profile == "ch5-2" and back.origin.sbs.heuristic == int(
+        np.argmax(eff.mean(axis=0)))
+    assert "trained on ch5-2 cases 200..203 of seed 3 (rung S)" in back.origin.describe()
+    old = {k: v for k, v in doc.items() if k not in ("training", "assemblyzoo")}
+    old["version"] = 1
+    v1 = PerDecisionPolicy.from_dict(old)
+    assert v1.origin is None and v1.tree_arrays_ == policy.tree_arrays_
+
+
+# -- issue 26: one SBS per training cases; every method compared on the same cases -----------
+
+SMALL = dict(profile="ch5-2", cases=2, seed=1, train_cases=3, dagger_iterations=1,
+             optimum_cases=1, optimum_limit=2.0, rl_steps=0, chunk=1)
+
+
+@pytest.fixture(scope="module")
+def small_bench():
+    """``bench per-decision`` on 2 held-out ch5-2 cases of seed 1 (CP-SAT on the first),
+    trained on cases 2..4."""
+    from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
+
+    result = run_benchmark(PerDecisionArgs(**SMALL))
+    result.pop("_example")
+    return result
+
+
+def test_bench_per_decision__the_optimum_is_reported_beside_the_others_on_its_own_cases(
+        small_bench):
+    from assemblyzoo.training.experiments.per_decision_bench import format_table
+
+    r, per_case = small_bench, small_bench["efficiency_per_case"]
+    assert "optimum" not in r["methods"] and "optimum" not in r["closed_gap_vs_vbs"]
+    o = r["optimum"]
+    assert o["cases"] == 1 and o["case_indices"] == [0]
+    assert set(o["methods"]) >= {"baseline", "sbs", "vbs", "rollout", "learned_il", "optimum"}
+    for k, m in o["methods"].items():  # means over the optimum's case only
+        assert m["efficiency_mean"] == pytest.approx(per_case[k][0])
+        assert o["method_efficiency_mean"][k] == pytest.approx(per_case[k][0])
+    for k, m in r["methods"].items():  # means over every held-out case
+        if m is not None:
+            assert m["efficiency_mean"] == pytest.approx(np.mean(per_case[k][:2]))
+    spread = per_case["vbs"][0] - per_case["sbs"][0]
+    if spread > 0:
+        assert o["closed_gap_vs_vbs"]["optimum"] == pytest.approx(
+            (per_case["optimum"][0] - per_case["sbs"][0]) / spread)
+    table = format_table(r)
+    assert "on all 2 held-out cases:" in table and "on the 1 optimum cases" in table
+    head = table.split("on the 1 optimum cases")[0]
+    assert "\noptimum " not in head  # the optimum's row only in the table of its own cases
+
+
+def test_sbs__train_bench_and_the_function_give_one_id_on_the_same_cases(small_bench):
+    """The same profile, seed and training cases give the same SBS record through ``train
+    per-decision``, ``bench per-decision`` and ``training.single_best`` itself."""
+    from assemblyzoo.training.per_decision_train import PerDecisionTrainArgs, train_per_decision
+    from assemblyzoo.training.single_best import TrainingCases, single_best
+
+    first = SMALL["cases"]  # the bench trains on the cases after its held-out ones
+    own = single_best("ch5-2", TrainingCases(seed=1, first_case=first, n_cases=3))
+    policy, summary = train_per_decision(PerDecisionTrainArgs(
+        profile="ch5-2", cases=3, first_case=first, seed=1, iterations=1, chunk=2))
+    assert summary["sbs"] == small_bench["sbs"] == own.to_dict()
+    assert summary["sbs_heuristic"] == small_bench["sbs_heuristic"] == own.heuristic
+    assert policy.base == own.heuristic and policy.origin.sbs == own
+    assert (own.profile, own.seed, own.first_case, own.n_cases) == ("ch5-2", 1, first, 3)
+    assert f"SBS = id {own.heuristic}: " in own.describe()
+    assert "ch5-2 cases 2..4 of dataset seed 1" in own.describe()
+
+
+@pytest.mark.parametrize("env_id", ["wing_auction_v0", "assemblyzoo/WingHeuristic-v0"])
+def test_evaluate__the_bench_cases_by_dataset_seed_give_the_bench_efficiencies(
+        small_bench, env_id, capsys, monkeypatch):
+    """``evaluate --dataset-seed S --cases LO:HI`` plays the bench's held-out cases: the SBS
+    (as fixed:K, and as ``sbs`` on the same training cases) scores what the bench says."""
+    from assemblyzoo.cli import main
+    from assemblyzoo.training import single_best as sb
+
+    k, want = small_bench["sbs_heuristic"], small_bench["efficiency_per_case"]["sbs"]
+    argv = ["evaluate", "--env", env_id, "--profile", "ch5-2", "--dataset-seed", "1",
+            "--cases", "0:2", "--json", "-"]
+    assert main([*argv, "--policy", f"fixed:{k}"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 2 and out["cases"] == {"dataset_seed": 1, "lo": 0, "hi": 2}
+    assert out["efficiency_per_case"] == pytest.approx(want, abs=1e-12)
+    monkeypatch.setattr(sb, "DEFAULT_CASES", sb.TrainingCases(seed=1, first_case=2, n_cases=3))
+    assert main([*argv, "--policy", "sbs"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["policy_info"]["sbs"] == small_bench["sbs"]
+    assert out["efficiency_per_case"] == pytest.approx(want, abs=1e-12)
+    assert main(argv[:-2] + ["--policy", "sbs"]) == 0  # and says which id, and why
+    printed = capsys.readouterr().out
+    assert printed.startswith(f"sbs: SBS = id {k}: best mean eq. 5.3 efficiency")
+    assert "ch5-2 cases 2..4 of dataset seed 1" in printed
+
+
 @pytest.mark.slow
 def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heuristics_by_sbs(
         tmp_path):

@@ -24,6 +24,11 @@ from tests.conftest import without_progress
 ARGS = PerDecisionTrainArgs(cases=3, iterations=2, chunk=1)  # 3 parts per stage
 
 
+def _model(policy: PerDecisionPolicy) -> dict:
+    """What a policy plays: its document without the origin keys (``model_part``)."""
+    return PerDecisionPolicy.model_part(policy.to_dict())
+
+
 class _Interrupt(Exception):
     pass
 
@@ -50,7 +55,7 @@ def reference():
     sbs = int(np.argmax(eff.mean(axis=0)))
     policy, _, added = dagger(spia_process([c.problem for c in cases], base=sbs),
                               range(ARGS.cases), PerDecisionPolicy(base=sbs), ARGS.iterations)
-    return policy.to_dict(), sbs, added
+    return _model(policy), sbs, added
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -58,7 +63,7 @@ def test_train_per_decision__same_policy_as_dagger_on_any_number_of_workers(
         reference, workers):
     doc, sbs, added = reference
     policy, summary = train_per_decision(ARGS, LocalBackend(workers))
-    assert policy.to_dict() == doc
+    assert _model(policy) == doc
     assert summary["sbs_heuristic"] == sbs and summary["rows_per_iteration"] == added
     assert summary["rows"] == sum(added) and summary["out"] is None
     assert summary["backend"] == {"backend": "local", "workers": workers}
@@ -77,8 +82,8 @@ def test_train_per_decision__resume_after_an_interruption_reuses_parts_same_poli
                                          progress=seen.append)
     assert summary["resumed_parts"] == 5 and summary["recomputed_parts"] == []
     assert sum(seen) == ARGS.cases * (ARGS.iterations + 1)  # every case once per stage
-    assert policy.to_dict() == reference[0]
-    assert PerDecisionPolicy.load(parts / "policy.json").to_dict() == reference[0]
+    assert _model(policy) == reference[0]
+    assert _model(PerDecisionPolicy.load(parts / "policy.json")) == reference[0]
     _, again = train_per_decision(ARGS, out_dir=parts)  # no resume: the parts start afresh
     assert again["resumed_parts"] == 0 and len(list(parts.glob("*.npz"))) == 9
 
@@ -111,7 +116,7 @@ def test_train_per_decision__truncated_and_foreign_parts_are_recomputed_and_repo
     assert "truncated" in " ".join(summary["recomputed_parts"])
     assert "another run" in " ".join(summary["recomputed_parts"])
     assert summary["resumed_parts"] == 9 - 2
-    assert policy.to_dict() == reference[0]
+    assert _model(policy) == reference[0]
     _, clean = train_per_decision(ARGS, out_dir=parts, resume=True)  # rewritten intact
     assert clean["recomputed_parts"] == [] and clean["resumed_parts"] == 9
 
@@ -127,7 +132,7 @@ def test_train_per_decision_cli__two_workers_write_the_dagger_policy_and_summary
         reference, tmp_path, capsys):
     out, js = tmp_path / "pd.json", tmp_path / "summary.json"
     assert _cli("--out", str(out), "--workers", "2", "--json", str(js)) == 0
-    assert PerDecisionPolicy.load(out).to_dict() == reference[0]
+    assert _model(PerDecisionPolicy.load(out)) == reference[0]
     summary = json.loads(js.read_text())
     assert {"out", "profile", "cases", "first_case", "seed", "sbs_heuristic", "rows",
             "rows_per_iteration", "seconds", "backend", "resumed_parts",
@@ -158,4 +163,4 @@ def test_train_per_decision_cli__ray_backend_gives_the_dagger_policy(reference, 
     out = tmp_path / "ray.json"
     assert _cli("--out", str(out), "--backend", "ray", "--workers", "1") == 0
     assert not ray.is_initialized()  # the cluster the command started is shut down again
-    assert PerDecisionPolicy.load(out).to_dict() == reference[0]
+    assert _model(PerDecisionPolicy.load(out)) == reference[0]

@@ -38,8 +38,15 @@ def data() -> tuple[np.ndarray, np.ndarray]:
 def docs(data) -> dict[str, dict]:
     x, y = data
     return {m: policy_to_dict(make_selector(m, 2, **p).fit(x[:240], y[:240]),
-                              {"n_cases": 240, "lambda": 3.0})
+                              {**_origin(y[:240]).training_dict(), "lambda": 3.0})
             for m, p in METHODS.items()}
+
+
+def _origin(y: np.ndarray):
+    from assemblyzoo.policies.origin import PolicyOrigin
+    from assemblyzoo.policies.single_best import SingleBest
+
+    return PolicyOrigin("ch5-2", "S", 4, 100, len(y), SingleBest.of(y, "ch5-2", 4, 100))
 
 
 @pytest.mark.parametrize("method", list(METHODS))
@@ -73,7 +80,7 @@ BAD = [
     ("kmeans", ["method"], KeyError, "(root)"),
     ("kmeans", ["method"], "svm", "method"),
     ("kmeans", ["surprise"], 1, "(root)"),
-    ("kmeans", ["version"], 2, "version"),
+    ("kmeans", ["version"], 3, "version"),
     ("kmeans", ["n_heuristics"], "32", "n_heuristics"),
     ("kmeans", ["state", "cluster_heuristic", 1], 40, "state.cluster_heuristic[1]"),
     ("kmeans", ["state", "cluster_heuristic", 0], -1, "state.cluster_heuristic[0]"),
@@ -103,6 +110,13 @@ BAD = [
     ("axis", ["params", "grid_step"], None, "params.grid_step"),
     ("kmeans", ["scaling", "high", 2], -1e9, "scaling.high[2]"),
     ("sbs", ["n_heuristics"], 64, "n_heuristics"),
+    # issue 26: the origin (training cases, SBS, package)
+    ("kmeans", ["training", "seed"], -1, "training.seed"),
+    ("kmeans", ["training", "rung"], 5, "training.rung"),
+    ("kmeans", ["training", "sbs", "heuristic"], 40, "training.sbs.heuristic"),
+    ("kmeans", ["training", "sbs", "mean_efficiencies"], [], "training.sbs.mean_efficiencies"),
+    ("kmeans", ["training", "sbs", "n_cases"], KeyError, "training.sbs"),
+    ("kmeans", ["assemblyzoo", "commit"], 7, "assemblyzoo.commit"),
 ]
 
 
@@ -114,6 +128,29 @@ def test_policy__malformed_file_is_rejected_naming_the_field(docs, method, path,
         policy_from_dict(doc)
     assert err.value.field == field
     assert str(err.value).startswith(field)
+
+
+def test_policy__version_2_names_its_origin_and_a_version_1_file_still_loads(docs, data):
+    """Issue 26: the file says which cases it was fitted on, their SBS and the code; a
+    version 1 file (no ``assemblyzoo``, older ``training``) loads with what it says."""
+    from assemblyzoo.provenance import provenance
+
+    x, y = data
+    doc = docs["sbs"]
+    assert doc["version"] == 2 and doc["assemblyzoo"] == provenance()
+    sel = policy_from_dict(doc)
+    origin = sel.origin_
+    assert origin.profile == "ch5-2" and origin.rung == "S" and origin.seed == 4
+    assert (origin.first_case, origin.n_cases) == (100, 240)
+    assert origin.sbs.heuristic == sel.heuristic_ == int(np.argmax(y[:240].mean(axis=0)))
+    assert origin.mismatch("ch5-1") and origin.mismatch("ch5-2") is None
+    old = {k: v for k, v in doc.items() if k != "assemblyzoo"}
+    old.update(version=1, training={"n_cases": 240, "profile": "ch5-1", "lambda": None})
+    back = policy_from_dict(old)
+    assert back.heuristic_ == sel.heuristic_ and back.origin_.profile == "ch5-1"
+    assert back.origin_.sbs is None and back.origin_.rung is None
+    del old["training"]
+    assert policy_from_dict(old).origin_ is None
 
 
 def test_policy__heuristic_ids_the_envs_do_not_have_are_rejected(docs) -> None:

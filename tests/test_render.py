@@ -3,6 +3,7 @@ error."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import struct
 import zlib
@@ -74,7 +75,8 @@ def test_cli_render__wing_at_a_schedule_time(tmp_path):
     cell = wing_cell(1)
     robots = [{"name": r.name, "base": list(r.base), "reach": r.reach, "side": r.side}
               for r in cell.robots]
-    sched = {"cell": {"robots": robots, "d_ee": 2.0, "alpha": 1.5, "holes": []}, "tasks": [],
+    sched = {"meta": {"coa": 1},  # no holes with elements: the mock wing of COA 1
+             "cell": {"robots": robots, "d_ee": 2.0, "alpha": 1.5, "holes": []}, "tasks": [],
              "robots": [{"name": r["name"], "timeline": [
                  {"kind": "task", "task": 0, "start": 0.0, "end": 10.0,
                   "x": r["base"][0] - 2.0, "y": 4.0, "radius": 0.0}]} for r in robots],
@@ -107,7 +109,7 @@ def test_render_video__replays_a_schedule(tmp_path):
     cell = wing_cell(1)
     robots = [{"name": r.name, "base": list(r.base), "reach": r.reach, "side": r.side}
               for r in cell.robots]
-    sched = {"cell": {"robots": robots}, "robots": [
+    sched = {"meta": {"coa": 1}, "cell": {"robots": robots}, "robots": [
         {"name": r["name"], "timeline": [
             {"kind": "task", "task": 0, "start": 0.0, "end": 5.0, "x": r["base"][0],
              "y": 3.0, "radius": 0.0},
@@ -116,3 +118,28 @@ def test_render_video__replays_a_schedule(tmp_path):
     out = tmp_path / "replay.mp4"
     assert wing_viewer.render_video(sched, str(out), n_frames=4, width=96, height=64) == 4
     assert out.stat().st_size > 0
+
+
+def test_cli_render__a_custom_cell_schedule_is_drawn_in_its_own_cell(tmp_path):
+    """Issue 26 item 2: ``render wing --schedule`` drew every schedule in the mock wing."""
+    from assemblyzoo.envs.wing.custom_cell import cell_to_dict
+    from assemblyzoo.envs.wing.scene import build_wing_scene
+
+    doc = cell_to_dict(wing_cell(4))
+    doc["name"] = "moved"
+    for h in doc["holes"]:
+        h["x"] += 3.0
+    for r in doc["robots"]:
+        r["base"] = [r["base"][0] + 3.0, r["base"][1]]
+    cell_file, sched_file, png = tmp_path / "c.json", tmp_path / "s.json", tmp_path / "a.png"
+    cell_file.write_text(json.dumps(doc))
+    assert main(["schedule", "wing", "--cell-file", str(cell_file), "--out", str(sched_file)]) == 0
+    assert main(["render", "wing", "--schedule", str(sched_file), "--time", "100", "--width",
+                 "96", "--height", "72", "--out", str(png)]) == 0
+    sched = json.loads(sched_file.read_text())
+    own = wing_viewer.scene_for_schedule(sched)
+    assert np.array_equal(read_png(png), wing_viewer.render(own, sched, 100.0, width=96,
+                                                            height=72))
+    mock = build_wing_scene(cell=dataclasses.replace(wing_cell(4), robots=own.cell.robots))
+    assert not np.array_equal(read_png(png), wing_viewer.render(mock, sched, 100.0, width=96,
+                                                                height=72))

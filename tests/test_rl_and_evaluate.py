@@ -223,3 +223,125 @@ def test_fixed_policy__passes_where_an_agent_does_not_act():
         assert a is None or a == (1 if holder else 0)
         e.step(a)
     assert invalid == 0.0
+
+
+# --- issue 26: policy files say where they came from; evaluate checks it against the env ---
+
+def _origin(profile: str):
+    from assemblyzoo.policies.origin import PolicyOrigin
+    from assemblyzoo.policies.single_best import SingleBest
+    from assemblyzoo.provenance import provenance
+
+    eff = np.random.default_rng(1).random((3, 32))
+    return PolicyOrigin(profile, "S", 0, 200, 3, SingleBest.of(eff, profile, 0, 200),
+                        package=provenance())
+
+
+def _per_decision_file_of(tmp_path, profile: str | None, version: int = 2):
+    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+
+    path = _per_decision_file(tmp_path)
+    policy = PerDecisionPolicy.load(path)
+    policy.origin = None if profile is None else _origin(profile)
+    doc = policy.to_dict()
+    if version == 1:
+        doc = {k: v for k, v in doc.items() if k not in ("training", "assemblyzoo")}
+        doc["version"] = 1
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+def test_evaluate__a_policy_file_of_another_profile_is_refused_unless_allowed(tmp_path):
+    path = _per_decision_file_of(tmp_path, "ch5-2")
+    with pytest.raises(UsageError, match=r"does not match wing_auction_v0: it was trained on "
+                                         r"ch5-2 cases, the env draws ch5-1 cases") as err:
+        evaluate("wing_auction_v0", make_policy(path), 1, 0)
+    assert "--allow-mismatch" in err.value.hint
+    r = evaluate("wing_auction_v0", make_policy(path), 1, 0, allow_mismatch=True)
+    assert r["steps"] > 0 and "(--allow-mismatch)" in r["warnings"][0]
+    assert r["policy_origin"]["profile"] == "ch5-2" and r["policy_origin"]["rung"] == "S"
+    same = evaluate("wing_auction_v0", make_policy(path), 1, 0, {"profile": "ch5-2"})
+    assert same["warnings"] == [] and same["policy_origin"]["sbs"]["profile"] == "ch5-2"
+
+
+def test_evaluate_cli__mismatch_is_one_error_line_and_allow_mismatch_a_warning(tmp_path,
+                                                                               capsys):
+    path = _per_decision_file_of(tmp_path, "ch5-2")
+    argv = ["evaluate", "--env", "wing_auction_v0", "--policy", path, "--episodes", "1"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith(f"error: per-decision file {path} does not match") and len(err) == 2
+    assert main([*argv, "--allow-mismatch"]) == 0
+    out, err = capsys.readouterr()
+    assert err.startswith("warning: per-decision file") and "--allow-mismatch" in err
+    assert f"{path}: trained on ch5-2 cases 200..202 of seed 0 (rung S), SBS = id" in out
+    assert main([*argv, "--profile", "ch5-2"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_evaluate__a_version_1_policy_file_runs_with_a_warning(tmp_path):
+    path = _per_decision_file_of(tmp_path, None, version=1)
+    r = evaluate("wing_auction_v0", make_policy(path), 1, 0)
+    assert r["policy_origin"] is None
+    assert "does not say which cases it was trained on" in r["warnings"][0]
+
+
+def test_evaluate__a_selector_file_names_its_dataset_cases(tmp_path, capsys):
+    """``train selector`` writes the dataset's profile, cases and SBS into the file."""
+    from assemblyzoo.policies.synthetic import synthetic_frame
+
+    frame = synthetic_frame(40, seed=2)
+    frame["profile"] = "ch5-2"
+    data, out = tmp_path / "d.parquet", tmp_path / "sel.json"
+    frame.to_parquet(data)
+    assert main(["train", "selector", "--data", str(data), "--method", "sbs", "--out",
+                 str(out)]) == 0
+    assert "against SBS = id " in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["version"] == 2 and doc["training"]["profile"] == "ch5-2"
+    assert doc["training"]["n_cases"] == 40 and doc["training"]["seed"] is None
+    assert doc["training"]["sbs"]["heuristic"] == doc["state"]["heuristic"]
+    with pytest.raises(UsageError, match="trained on ch5-2 cases"):
+        evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(out)), 1, 0)
+
+
+def test_evaluate__sbs_says_which_id_it_plays_and_on_which_cases(monkeypatch):
+    from assemblyzoo.training import single_best as sb
+
+    monkeypatch.setattr(sb, "DEFAULT_CASES", sb.TrainingCases(seed=0, first_case=200,
+                                                              n_cases=2))
+    r = evaluate("assemblyzoo/WingHeuristic-v0", make_policy("sbs"), 1, 0)
+    best = sb.single_best("ch5-1")
+    assert r["policy_info"]["sbs"] == best.to_dict()
+    assert r["policy_info"]["note"].startswith(f"SBS = id {best.heuristic}: best mean")
+    assert "ch5-1 cases 200..201 of dataset seed 0" in r["policy_info"]["note"]
+
+
+def _sb3_model(path):
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", gymnasium.make("assemblyzoo/WingHeuristic-v0"), n_steps=8,
+                batch_size=8, device="cpu")
+    model.save(path)
+    return path
+
+
+def test_evaluate__an_sb3_zip_carries_its_origin_and_a_truncated_one_is_refused(tmp_path):
+    from assemblyzoo.training.sb3_files import read_origin, write_origin
+
+    path = _sb3_model(tmp_path / "m.zip")
+    write_origin(path, "assemblyzoo/WingHeuristic-v0", _origin("ch5-2"))
+    env, origin = read_origin(path, "m")
+    assert env == "assemblyzoo/WingHeuristic-v0" and origin.profile == "ch5-2"
+    with pytest.raises(UsageError, match="it was trained on ch5-2 cases"):
+        evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(path)), 1, 0)
+    r = evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(path)), 1, 0,
+                 {"profile": "ch5-2"})
+    assert r["steps"] == 1 and r["policy_origin"]["profile"] == "ch5-2"
+    write_origin(other := _sb3_model(tmp_path / "w.zip"), "wing_auction_v0", None)
+    with pytest.raises(UsageError, match=r"trained on wing_auction_v0 \(its assemblyzoo.json\)"):
+        evaluate("assemblyzoo/WingHeuristic-v0", make_policy(str(other)), 1, 0)
+    cut = tmp_path / "cut.zip"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(UsageError, match=r"cut\.zip: not a readable SB3 model zip"):
+        make_policy(str(cut))

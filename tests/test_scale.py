@@ -53,8 +53,9 @@ def test_large_cell_spec__names_what_is_wrong(text: str, field: str) -> None:
 def test_baseline_on_plan__equals_the_mock_wing_baseline() -> None:
     from assemblyzoo.envs.wing.spia_case import baseline_schedule, generate_case, plan_for
 
-    case = generate_case("ch5-1", 3)
-    a, b = baseline_schedule(case), baseline_on_plan(plan_for(1), case)
+    case = generate_case("ch5-1", 3)  # on the Ch. 5 cases' own plan (issue 25)
+    a = baseline_schedule(case)
+    b = baseline_on_plan(plan_for(1, case.tool_layout, case.plan_params), case)
     assert a.efficiency == b.efficiency
     np.testing.assert_array_equal(a.tool_changes, b.tool_changes)
 

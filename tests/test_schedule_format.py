@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 from itertools import pairwise
@@ -18,7 +19,9 @@ from assemblyzoo.envs.wing.export import FORMAT, check_schedule_dict, schedule_t
 from assemblyzoo.envs.wing.failures import sample_failures
 from assemblyzoo.envs.wing.geometry import wing_cell
 from assemblyzoo.envs.wing.schedule import (
+    CITY_ID_BASE,
     IDLE,
+    TOOL_MODEL_METHODS,
     WingSchedule,
     explicit_timelines,
     run_case,
@@ -26,7 +29,9 @@ from assemblyzoo.envs.wing.schedule import (
     run_rollout,
     run_spia,
 )
+from assemblyzoo.envs.wing.spia_case import baseline_schedule, case_from_failures
 from assemblyzoo.envs.wing.two_stage import nominal_plan
+from assemblyzoo.envs.wing.types import TOOLS
 from assemblyzoo.errors import CellSchemaError, ScenarioError
 from assemblyzoo.planners.scheduling.metrics import tool_switch_efficiency, two_stage_efficiency
 from assemblyzoo.planners.scheduling.separation import separation_violations
@@ -63,14 +68,55 @@ def test_export__every_robot_covers_0_to_makespan_and_passes_both_checkers(metho
                    for iv in ivs)
     report = check_schedule_dict(doc)
     assert report["passed"] and report["gaps"] == 0 and report["separation_violations"] == 0
+    assert report["problems"] == [] and report["tool_violations"] == 0
     assert separation_violations(explicit_timelines(sched), plan.cell.separation_threshold) == 0
+    _assert_model_and_leftover_figures(method, doc)
+
+
+def _assert_model_and_leftover_figures(method: str, doc: dict) -> None:
+    """Format 3: the stages' tool models and the leftover figures every method shares."""
+    tools = method in TOOL_MODEL_METHODS
+    assert doc["model"] == {"tool_change_time": 420.0, "nominal": {"tool_changes": False},
+                            "leftover": {"tool_changes": tools}}
+    assert all(isinstance(h["element"], str) and h["element"] for h in doc["cell"]["holes"])
+    left = doc["metrics"]["leftover"]
+    late = [iv for r in doc["robots"] for iv in r["timeline"] if iv["start"] >= left["start"]]
+    changes = sum(iv["kind"] == "tool_change" for iv in late)
+    assert left["tasks"] == doc["metrics"]["cities"] == sum(
+        t["id"] >= CITY_ID_BASE for t in doc["tasks"])
+    assert left["holes"] == sum(len(t["holes"]) for t in doc["tasks"] if t["id"] >= CITY_ID_BASE)
+    assert left["makespan"] == pytest.approx(doc["metrics"]["makespan"] - left["start"])
+    if tools:  # the stage's own tool changes and makespan
+        assert left["tool_changes"] == changes == doc["metrics"]["tool_changes"]
+        assert left["makespan_tool_model"] == left["makespan"]
+    else:  # the changes it leaves unmodelled, and its sequences re-timed with them
+        assert changes == 0 and doc["metrics"]["tool_changes"] == 0
+        assert left["makespan_tool_model"] >= left["makespan"] - 1e-6
+        if left["tool_changes"]:
+            assert left["makespan_tool_model"] > left["makespan"]
+    _assert_counts_are_integers(doc["metrics"])
+
+
+#: metrics that are counts (integers in the file, never 3.0)
+COUNTS = {"tool_changes", "cities", "tasks", "holes", "initial_unsafe", "initial_reassigned",
+          "initial_fallback", "sales", "placements_checked", "market_capped", "heuristic_id",
+          "base_heuristic", "decisions", "completions", "proven_optimal"}
+
+
+def _assert_counts_are_integers(metrics: dict) -> None:
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            _assert_counts_are_integers(value)
+        elif key in COUNTS:
+            assert isinstance(value, int) and not isinstance(value, bool), (key, value)
 
 
 def test_export__idle_robots_between_stages_are_out_and_standing_there_would_collide():
-    """The greedy's COA 3 schedule: robots that finish the nominal stage early are out of the
-    way until the leftover stage (seed B Fig. 3.3). Left standing at their last hole they would
-    break separation — the reading the format must not leave open."""
-    plan, sched, doc = _doc("greedy", 3, 0)
+    """The greedy's COA 3 schedule (seed 1; issue 25's middle-spar plan): robots that finish
+    the nominal stage early are out of the way until the leftover stage (seed B Fig. 3.3). Left
+    standing at their last hole they would break separation — the reading the format must not
+    leave open."""
+    plan, sched, doc = _doc("greedy", 3, 1)
     idle = [(r, k) for r in doc["robots"] for k, iv in enumerate(r["timeline"])
             if iv["kind"] == "idle"]
     assert idle and all(r["timeline"][k]["x"] is None for r, k in idle)
@@ -95,11 +141,14 @@ def _hand_built(idle_at_hole: bool) -> dict:
     b = [dict(out, start=0.0, end=50.0),
          {"kind": "task", "task": 2, "start": 50.0, "end": 80.0, "x": 10.5, "y": 5.0,
           "radius": 0.0}, dict(out, start=80.0, end=100.0)]
+    hole = {"service_time": 30.0, "tool": "3/8"}
     return {"format": FORMAT, "cell": {"d_ee": 2.0, "alpha": 1.5,
-                                       "holes": [{"id": 1}, {"id": 2}]},
-            "tasks": [{"id": 1, "holes": [1]}, {"id": 2, "holes": [2]}],
+                                       "holes": [dict(hole, id=1), dict(hole, id=2)]},
+            "model": {"tool_change_time": 420.0, "nominal": {"tool_changes": False},
+                      "leftover": {"tool_changes": False}},
+            "tasks": [dict(hole, id=1, holes=[1]), dict(hole, id=2, holes=[2])],
             "robots": [{"name": "a", "timeline": a}, {"name": "b", "timeline": b}],
-            "metrics": {"makespan": 100.0}}
+            "metrics": {"makespan": 100.0, "leftover": {"start": 100.0}}}
 
 
 def _timelines(doc: dict) -> list[Timeline]:
@@ -210,3 +259,153 @@ def test_cli_schedule__writes_format_2_for_the_greedy(tmp_path):
     assert doc["meta"]["method"] == "greedy"
     assert main(["verify", "wing", str(tmp_path / "g.json"), "--quiet", "--max-frames",
                  "20"]) == 0
+
+
+# -- issue 26: every check of check_schedule_dict, the tool model, comparable figures -----
+
+@functools.cache
+def _text(method: str, coa: int = 1, seed: int = 1) -> str:
+    return json.dumps(_doc(method, coa, seed)[2])
+
+
+def _fresh(method: str = "two-stage") -> dict:
+    """A fresh copy of an exported schedule (COA 1, seed 1) to break."""
+    return json.loads(_text(method))
+
+
+def _task_intervals(doc: dict) -> list[dict]:
+    return [iv for r in doc["robots"] for iv in r["timeline"] if iv["kind"] == "task"]
+
+
+def test_check__a_hole_never_drilled_fails_naming_it():
+    doc = _fresh()
+    iv = _task_intervals(doc)[5]
+    hole = next(t for t in doc["tasks"] if t["id"] == iv["task"])["holes"][0]
+    iv.update(kind="wait", task=None)
+    report = check_schedule_dict(doc)
+    assert report["holes_missing"] == [hole] and not report["passed"]
+    assert report["problems"][0].startswith(f"hole {hole} is never drilled")
+
+
+def test_check__a_hole_drilled_twice_fails_naming_it():
+    doc = _fresh()
+    a, b = _task_intervals(doc)[3:5]
+    tasks = {t["id"]: t for t in doc["tasks"]}
+    left = tasks[b["task"]]["holes"]
+    b["task"] = a["task"]  # b's hole left undrilled, a's drilled twice
+    report = check_schedule_dict(doc)
+    assert report["holes_repeated"] == tasks[a["task"]]["holes"] and not report["passed"]
+    assert report["holes_missing"] == left
+    assert any(f"hole {tasks[a['task']]['holes'][0]} is drilled 2 times" in p
+               for p in report["problems"])
+
+
+def test_check__a_task_not_in_tasks_fails_naming_it():
+    doc = _fresh()
+    _task_intervals(doc)[7]["task"] = 999_999
+    report = check_schedule_dict(doc)
+    assert report["unknown_tasks"] == [999_999] and not report["passed"]
+    assert any("task 999999 is not in tasks" in p for p in report["problems"])
+
+
+def test_check__a_hole_the_cell_does_not_have_fails():
+    doc = _fresh()
+    doc["cell"]["holes"] = doc["cell"]["holes"][1:]
+    report = check_schedule_dict(doc)
+    assert report["holes_unknown"] == [doc["tasks"][0]["holes"][0]] and not report["passed"]
+
+
+def test_check__a_task_shorter_than_its_service_time_fails():
+    doc = _fresh()
+    iv = _task_intervals(doc)[2]
+    iv["end"] = iv["start"] + 1.0  # the rest of it is now a gap: the robot stays put
+    report = check_schedule_dict(doc)
+    assert report["service_time_violations"] == 1 and report["gaps"] == 1
+    first = report["service_time_first"][0]
+    assert (first["task"], first["lasts"]) == (iv["task"], 1.0)
+    assert "less than its service_time" in report["problems"][0]
+    doc = _fresh()  # a task whose service_time is edited below its holes'
+    doc["tasks"][0]["service_time"] = 1.0
+    assert "less than its holes'" in check_schedule_dict(doc)["problems"][0]
+
+
+@pytest.mark.parametrize("where,tool,says", [
+    ("task", "1 in", "tool '1 in' is not one of"),
+    ("hole", "1/2", "tool '1/2' is not one of"),
+    ("task", "other", "needs tool"),
+])
+def test_check__a_tool_outside_the_four_or_unlike_its_holes_fails(where, tool, says):
+    doc = _fresh()
+    target = doc["tasks"][0] if where == "task" else doc["cell"]["holes"][0]
+    target["tool"] = next(t for t in TOOLS if t != target["tool"]) if tool == "other" else tool
+    report = check_schedule_dict(doc)
+    assert report["tool_violations"] >= 1 and says in report["problems"][0]
+
+
+def test_check__a_tool_modelled_stage_drills_only_with_the_tool_held():
+    doc = _fresh("spia")
+    assert check_schedule_dict(doc)["passed"]
+    changes = [iv for r in doc["robots"] for iv in r["timeline"] if iv["kind"] == "tool_change"]
+    assert changes
+    short = json.loads(json.dumps(doc))
+    iv = next(iv for r in short["robots"] for iv in r["timeline"] if iv["kind"] == "tool_change")
+    iv["end"] = iv["start"] + 60.0  # then an idle gap to the next interval
+    assert "less than model.tool_change_time" in check_schedule_dict(short)["problems"][0]
+    changes[0].update(kind="wait")  # the robot never changed its tool
+    report = check_schedule_dict(doc)
+    assert report["tool_violations"] == 1 and "but the robot holds" in report["problems"][0]
+    doc["model"]["leftover"]["tool_changes"] = False  # a model without tools: no holding
+    assert check_schedule_dict(doc)["passed"]
+
+
+def test_check__the_two_stage_switches_tools_for_free_and_the_file_says_so():
+    """Issue 26 item 3: the two-stage's leftover stage has no tool model (seed B Ch. 3)."""
+    doc = _fresh()
+    assert doc["model"]["leftover"] == {"tool_changes": False}
+    assert doc["metrics"]["leftover"]["tool_changes"] > 0  # changes it needs but does not model
+    assert check_schedule_dict(doc)["passed"]  # and no holding check where none is modelled
+
+
+def test_leftover_figures__the_two_stage_on_the_tool_model_is_table_5_4s_baseline():
+    """COA 3, seed 1 (issue 26): the proven optimum's makespan (14739 s) is longer than the
+    two-stage's (14431 s) only because the two-stage switches tools for free; on the tool
+    model its leftover stage is Table 5.4's baseline, and the optimum's is shorter."""
+    plan = plan_for(3)
+    failures = sample_failures("ch4-1", 4, np.random.default_rng(1))
+    two = schedule_to_dict(plan, run_case(plan, failures, "two-stage"))["metrics"]
+    opt = schedule_to_dict(plan, run_optimum(plan, failures, time_limit=5.0))["metrics"]
+    case = case_from_failures(plan, failures)[0]
+    baseline = baseline_schedule(case, plan)
+    assert two["leftover"]["makespan_tool_model"] == pytest.approx(baseline.makespan.max())
+    assert two["leftover"]["tool_changes"] == int(baseline.tool_changes.sum())
+    assert two["leftover"]["start"] == opt["leftover"]["start"]
+    assert two["makespan"] < opt["makespan"]
+    assert opt["leftover"]["makespan_tool_model"] < two["leftover"]["makespan_tool_model"]
+    assert opt["leftover"]["makespan"] == pytest.approx(opt["leftover_makespan"])
+
+
+@pytest.mark.parametrize("mutate,field", [
+    (lambda d: d.update(format="assemblyzoo.wing_schedule/9"), "format"),
+    (lambda d: d.pop("model"), "model"),
+    (lambda d: d["model"]["leftover"].update(tool_changes="yes"), "model.leftover.tool_changes"),
+    (lambda d: d["metrics"].pop("leftover"), "metrics.leftover"),
+    (lambda d: d["tasks"][1].update(id=d["tasks"][0]["id"]), "tasks[1].id"),
+    (lambda d: d["tasks"][0].pop("service_time"), "tasks[0].service_time"),
+    (lambda d: d["cell"]["holes"][0].update(tool=3), "cell.holes[0].tool"),
+])
+def test_check__a_malformed_field_of_format_3_is_named(mutate, field):
+    doc = _fresh()
+    mutate(doc)
+    with pytest.raises(CellSchemaError) as e:
+        check_schedule_dict(doc)
+    assert e.value.field == field
+
+
+def test_check__reads_a_version_2_file():
+    doc = _fresh()
+    doc["format"] = "assemblyzoo.wing_schedule/2"
+    del doc["model"], doc["metrics"]["leftover"]
+    for h in doc["cell"]["holes"]:
+        del h["element"]
+    report = check_schedule_dict(doc)
+    assert report["passed"] and report["tool_model"] is None

@@ -27,8 +27,9 @@ def test_train_selector__writes_a_policy_that_chooses_as_a_direct_fit(dataset, m
                                                                       tmp_path: Path,
                                                                       capsys) -> None:
     out = tmp_path / "policy.json"
+    lam = [] if method == "forest" else ["--lambda", "3"]  # the forest has no λ (issue 26)
     rc = main(["train", "selector", "--data", str(dataset), "--method", method, "--out",
-               str(out), "--lambda", "3", "--seed", "1", "--json", "-"])
+               str(out), *lam, "--seed", "1", "--json", "-"])
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["n_cases"] == 160 and summary["out"] == str(out)

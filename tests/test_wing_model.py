@@ -27,7 +27,21 @@ def test_coas__remove_progressively_more_components():
     sizes = [wing_cell(c).n_holes for c in sorted(COA_MISSING)]
     assert sizes == sorted(sizes, reverse=True) and len(set(sizes)) == len(sizes)
     for c in range(2, 6):
+        assert set(wing_cell(c).hole_id) < set(wing_cell(1).hole_id)
+    for c in range(4, 6):  # COA 3..5 nest; COA 2 misses its own rib (seed B footnote 3)
         assert set(wing_cell(c).hole_id) < set(wing_cell(c - 1).hole_id)
+
+
+def test_coa2__misses_one_rib_inside_a_pairs_region():
+    """Seed B footnote 3: COA 2's missing rib hurt the greedy, so it lies inside a pair's
+    region (docs/wing-cell.md#conditions-of-assembly), not on a pair boundary."""
+    from assemblyzoo.envs.wing.geometry import rib_x
+
+    assert COA_MISSING[2] == ("rib05",)
+    bases = sorted({float(r.base[0]) for r in wing_cell(1).robots})  # one x per pair
+    boundaries = [(a + b) / 2 for a, b in zip(bases, bases[1:])]  # between two pairs
+    assert boundaries and all(abs(rib_x(5) - b) >= 4.0 for b in boundaries)
+    assert any(abs(rib_x(7) - b) < 4.0 for b in boundaries)  # the old choice sat on one
 
 
 def test_robots__reach_every_hole_and_three_tool_types_each():

@@ -1,15 +1,20 @@
 """Baseline and saved policies for every environment (issue: environments, item 6; issue 15).
 
 A policy maps (env, observation) to an action. ``fixed:K`` always plays action K; ``sbs``
-plays the single best heuristic, measured on its own generated training cases of the env's
-profile (never the evaluation episodes); ``random`` picks uniformly among the unmasked actions
-with its own seeded generator; ``alg1`` follows seed A Algorithm 1's own ordering where the
-env offers it as ``baseline_action``; a ``.json`` file is a selector (``train selector``) or a
-per-decision policy (``train per-decision``); a ``.zip`` file an SB3 model (``train rl``).
+plays the single best heuristic of the env's profile on the default training cases
+(``training/single_best.py``: cases 200..399 of dataset seed 0, those of ``train
+per-decision``; it says which id and why, ``EnvPolicy.info``); ``random`` picks uniformly among
+the unmasked actions with its own seeded generator; ``alg1`` follows seed A Algorithm 1's own
+ordering where the env offers it as ``baseline_action``; a ``.json`` file is a selector
+(``train selector``) or a per-decision policy (``train per-decision``); a ``.zip`` file an SB3
+model (``train rl``).
 
 Before its first episode, :func:`assemblyzoo.training.evaluate.evaluate` checks the policy
 against the env it drives (:meth:`EnvPolicy.check`): a policy whose actions mean nothing
 there raises ``UsageError`` with one line naming the policy, the env and what is valid there.
+Then :func:`check_origin` compares where a policy file came from (``policies/origin.py``: the
+profile and size rung it was trained on) with the env: a mismatch is a ``UsageError`` unless
+allowed (``evaluate --allow-mismatch``), and then a warning, as is a file that does not say.
 
 WH = WingHeuristic-v0, WA = wing_auction_v0, CA = ChairAnytime-v0, CS = chair_assembly_v0,
 WM = wing_mobility_v0:
@@ -33,13 +38,12 @@ potential transfer of the env's problem has (the chair: k = 0 only).
 (4) Alg. 1 orders transfer constraints, ChairAnytime-v0's action; chair_assembly_v0 has no
 ``baseline_action``.
 (5) Only the env it was trained on: the model's observation shape and number of actions must
-be the env's, and the ``evaluation.json`` that ``train rl`` writes beside ``model.zip`` (when
-there) must name that env.
+be the env's, and the env its ``assemblyzoo.json`` entry names (``training/sb3_files.py``; in
+older files the ``evaluation.json`` that ``train rl`` writes beside ``model.zip``) must be it.
 """
 
 from __future__ import annotations
 
-import functools
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from assemblyzoo.errors import UsageError
+from assemblyzoo.policies.origin import MOCK_RUNG, PolicyOrigin
 
 Policy = Callable[[Any, Any], Any]
 
@@ -101,13 +106,19 @@ def _observation_shape(env: Any) -> tuple[int, ...]:
 @dataclass(frozen=True)
 class EnvPolicy:
     """A named policy: ``act(env, obs)`` is the action; ``envs`` the env names it may drive
-    (None: any); ``check_env(name, env)`` what else the env must offer (raises UsageError)."""
+    (None: any); ``check_env(name, env)`` what else the env must offer (raises UsageError);
+    ``origin`` where a policy file came from (None: not a file, or a file that does not say:
+    ``is_file``); ``info()`` after ``check``: what it plays, JSON-ready (sbs: ``{"sbs": the
+    SingleBest record, "note": the id and why}``)."""
 
     name: str
     act: Policy
     envs: tuple[str, ...] | None = None
     why: str = ""
     check_env: Callable[[str, Any], None] | None = None
+    origin: PolicyOrigin | None = None
+    is_file: bool = False
+    info: Callable[[], dict[str, Any]] | None = None
 
     def __call__(self, env: Any, obs: Any) -> Any:
         return self.act(env, obs)
@@ -129,22 +140,40 @@ def check_policy(policy: Policy, env_id: str, env: Any) -> None:
         policy.check(env_id, env)
 
 
+def env_rung(env: Any) -> str | None:
+    """The size rung of the cell an env's cases are on: the mock wing (``MOCK_RUNG``) for the
+    wing envs (they have a ``profile``), None elsewhere."""
+    return MOCK_RUNG if getattr(env, "profile", None) is not None else None
+
+
+def check_origin(policy: Policy, env_id: str, env: Any, allow_mismatch: bool = False
+                 ) -> list[str]:
+    """Compare a policy file's origin with the env it drives (``env``: unwrapped): a
+    mismatch of profile or rung is a ``UsageError`` naming both, unless ``allow_mismatch``;
+    returns the warnings (an allowed mismatch, a file that does not say where it came
+    from)."""
+    if not isinstance(policy, EnvPolicy) or not policy.is_file:
+        return []
+    name, profile = env_name(env_id), getattr(env, "profile", None)
+    if policy.origin is None:
+        return [] if profile is None else [
+            f"{policy.name} does not say which cases it was trained on (an older file); not "
+            f"checked against {name}'s {profile} cases"]
+    why = policy.origin.mismatch(profile, env_rung(env))
+    if why is None:
+        return []
+    if not allow_mismatch:
+        raise UsageError(f"{policy.name} does not match {name}: {why}",
+                         hint="evaluate it on its own cases (--profile), or add "
+                              "--allow-mismatch to run it anyway")
+    return [f"{policy.name} does not match {name}: {why} (--allow-mismatch)"]
+
+
 def _mask(obs: Any, env: Any) -> np.ndarray | None:
     if isinstance(obs, dict) and "action_mask" in obs:
         return np.asarray(obs["action_mask"], dtype=bool)
     masks = getattr(env, "action_masks", None)
     return None if masks is None else np.asarray(masks(), dtype=bool)
-
-
-@functools.cache
-def single_best_heuristic(profile: str = "ch5-1", cases: int = 40, seed: int = 12345) -> int:
-    """SBS: the heuristic with the highest mean eq. 5.3 efficiency over ``cases`` training
-    cases generated from ``seed`` (disjoint from evaluation seeds by construction)."""
-    from assemblyzoo.training.datasets.spia_dataset import generate
-
-    frame = generate(profile, cases, seed)
-    means = frame[[f"eff_{k:02d}" for k in range(32)]].to_numpy().mean(axis=0)
-    return int(np.argmax(means))
 
 
 def _fixed(name: str, k: int) -> EnvPolicy:
@@ -171,14 +200,26 @@ def _fixed(name: str, k: int) -> EnvPolicy:
 
 
 def _sbs(profile: str | None) -> EnvPolicy:
-    def chosen(env: Any) -> int:
-        return single_best_heuristic(profile or getattr(env, "profile", "ch5-1"))
+    """The SBS of the env's profile (or ``profile``) on the default training cases
+    (``training/single_best.py``), computed by ``check`` before any timed loop."""
+    from assemblyzoo.training.single_best import default_note, single_best
+
+    chosen: dict[str, Any] = {}
 
     def prepare(name: str, env: Any) -> None:
-        chosen(env)  # generates the training cases now, before any timed loop
+        chosen["sbs"] = single_best(str(profile or getattr(env, "profile", "ch5-1")))
 
-    return EnvPolicy("sbs", lambda env, obs: chosen(env), HEURISTIC_ENVS,
-                     "its action is not a SPIA heuristic id", prepare)
+    def play(env: Any, obs: Any) -> int:
+        if "sbs" not in chosen:
+            prepare("", env)
+        return int(chosen["sbs"].heuristic)
+
+    def info() -> dict[str, Any]:
+        best = chosen.get("sbs")
+        return {} if best is None else {"sbs": best.to_dict(), "note": default_note(best)}
+
+    return EnvPolicy("sbs", play, HEURISTIC_ENVS, "its action is not a SPIA heuristic id",
+                     prepare, info=info)
 
 
 def _random(seed: int) -> EnvPolicy:
@@ -246,14 +287,24 @@ def policy_file(path: str) -> EnvPolicy:
     return per_decision_file(path)
 
 
+def _read_error(path: str, exc: Exception) -> UsageError:
+    """A policy file that does not validate: one line naming the file and the field."""
+    return UsageError(f"policy file {path}: {exc}", hint="write it again with this version's "
+                      "`assemblyzoo train`")
+
+
 def selector_file(path: str) -> EnvPolicy:
     """A selector policy file on WingHeuristic-v0: the heuristic it selects from the case's
     seven characteristic variables (Table 5.3), as ``train selector`` fitted it."""
     from assemblyzoo.envs.wing.features import characteristic_variables
+    from assemblyzoo.errors import ScenarioError
     from assemblyzoo.policies.features import feature_columns
     from assemblyzoo.policies.persistence import load_policy
 
-    selector = load_policy(path)
+    try:
+        selector = load_policy(path)
+    except (ScenarioError, ValueError) as exc:
+        raise _read_error(path, exc) from None
     label = f"selector file {path}"
 
     def select(env: Any, obs: Any) -> int:
@@ -272,15 +323,21 @@ def selector_file(path: str) -> EnvPolicy:
                                        f"the env has {_action_count(env)}")
 
     return EnvPolicy(label, select, (WING_HEURISTIC,), "a selector picks one heuristic per "
-                     "case from the case's features (train selector)", check)
+                     "case from the case's features (train selector)", check,
+                     getattr(selector, "origin_", None), True)
 
 
 def sb3_file(path: str) -> EnvPolicy:
     """An SB3 / sb3-contrib model zip (``train rl``, or the per-decision MaskablePPO of
     ``bench per-decision``): its greedy action on the observation, masked when the env
     gives a mask."""
+    from assemblyzoo.training.sb3_files import check_model_zip, read_origin
+
     if not Path(path).is_file():
         raise UsageError(f"model file {path} does not exist")
+    label = f"SB3 model {path}"
+    check_model_zip(path, label)
+    zip_env, origin = read_origin(path, label)
     from sb3_contrib import MaskablePPO
     from stable_baselines3 import DQN, PPO
 
@@ -289,13 +346,14 @@ def sb3_file(path: str) -> EnvPolicy:
         try:
             model = cls.load(path, device="cpu")
             break
-        except (KeyError, ValueError, TypeError, AttributeError, RuntimeError):
+        except (KeyError, ValueError, TypeError, AttributeError, RuntimeError, AssertionError,
+                EOFError, OSError):
             continue
     if model is None:
-        raise UsageError(f"{path} is not an SB3 model this version can load")
+        raise UsageError(f"{label} is not an SB3 model this version can load")
     masked = isinstance(model, MaskablePPO)
-    label = f"SB3 model {path}"
-    trained_on = _trained_env(Path(path))
+    trained_on = env_name(zip_env) if zip_env else _trained_env(Path(path))
+    source = "its assemblyzoo.json" if zip_env else "evaluation.json"
 
     def act(env: Any, obs: Any) -> int:
         x = obs["observation"] if isinstance(obs, dict) else obs
@@ -308,7 +366,7 @@ def sb3_file(path: str) -> EnvPolicy:
 
     def check(name: str, env: Any) -> None:
         if trained_on is not None and trained_on != name:
-            raise _refuse(label, name, f"it was trained on {trained_on} (evaluation.json)")
+            raise _refuse(label, name, f"it was trained on {trained_on} ({source})")
         want = (tuple(model.observation_space.shape), int(model.action_space.n))
         have = (_observation_shape(env), _action_count(env))
         if want != have:
@@ -316,7 +374,7 @@ def sb3_file(path: str) -> EnvPolicy:
                                        f"and {want[1]} actions, the env has {have[0]} and "
                                        f"{have[1]}")
 
-    return EnvPolicy(label, act, check_env=check)
+    return EnvPolicy(label, act, check_env=check, origin=origin, is_file=True)
 
 
 def _trained_env(path: Path) -> str | None:
@@ -338,7 +396,10 @@ def per_decision_file(path: str) -> EnvPolicy:
 
     if not Path(path).is_file():
         raise UsageError(f"policy file {path} does not exist")
-    policy = PerDecisionPolicy.load(path)
+    try:
+        policy = PerDecisionPolicy.load(path)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise _read_error(path, exc) from None
 
     def play(env: Any, obs: Any) -> int:
         core = getattr(env, "core", None)
@@ -348,4 +409,4 @@ def per_decision_file(path: str) -> EnvPolicy:
 
     return EnvPolicy(f"per-decision file {path}", play, ("wing_auction_v0",),
                      "a per-decision policy picks the heuristic of each SPIA bidding round "
-                     "(train per-decision)")
+                     "(train per-decision)", origin=policy.origin, is_file=True)

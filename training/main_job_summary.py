@@ -45,7 +45,8 @@ HEADLINE_METHODS: dict[str, str] = {
 def per_decision_headline(stage: dict[str, Any] | None) -> dict[str, Any] | None:
     """Per profile: each method's held-out mean efficiency with its 95 % interval, median ms
     per case, and its gap to the optimum (points of efficiency below the CP-SAT schedule on
-    the cases CP-SAT solved, both means over those same cases)."""
+    the cases CP-SAT solved, both means over those same cases). The CP-SAT row's own mean
+    is over its cases only (``cases`` says how many; issue 26)."""
     if not stage:
         return None
     out: dict[str, Any] = {}
@@ -54,14 +55,15 @@ def per_decision_headline(stage: dict[str, Any] | None) -> dict[str, Any] | None
         same = opt.get("method_efficiency_mean", {})
         rows = {}
         for k in HEADLINE_METHODS:
-            m = r["methods"].get(k)
+            m = (opt.get("methods") or {}).get(k) if k == "optimum" else r["methods"].get(k)
             if m is None:
                 continue
             gap = (same["optimum"] - same[k]) if k in same and "optimum" in same else None
             rows[k] = {"efficiency_mean": m["efficiency_mean"],
                        "efficiency_ci95": m.get("efficiency_ci95"),
                        "ms_per_case_median": m["ms_per_case_median"],
-                       "gap_to_optimum": gap}
+                       "gap_to_optimum": gap,
+                       "cases": opt.get("cases") if k == "optimum" else r["config"]["cases"]}
         out[profile] = {"methods": rows, "held_out_cases": r["config"]["cases"],
                         "sbs_heuristic": r["sbs_heuristic"],
                         "optimum_cases": opt.get("cases", 0),
@@ -76,7 +78,9 @@ def format_per_decision(head: dict[str, Any]) -> list[str]:
         parts = []
         for k, m in h["methods"].items():
             ci = m["efficiency_ci95"]
-            label = HEADLINE_METHODS[k] + (f" (id {h['sbs_heuristic']})" if k == "sbs" else "")
+            label = HEADLINE_METHODS[k] + (f" (id {h['sbs_heuristic']})" if k == "sbs" else
+                                           f" (its {m['cases']} cases)" if k == "optimum"
+                                           else "")
             text = (f"{label} {100 * m['efficiency_mean']:.1f}"
                     + (f" ± {100 * ci:.1f}" if ci is not None else "") + " %")
             if m["ms_per_case_median"] is not None:

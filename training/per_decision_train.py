@@ -1,10 +1,11 @@
 """The per-decision SPIA policy trained by DAgger on a backend, resumably (issue 14 item 5).
 
-``policies.per_decision.dagger`` on ``spia_process``, base heuristic the SBS (argmax of the mean
-eq. 5.3 efficiency of the 32 fixed heuristics, seed B §5.4.2), but with the efficiencies and each
-iteration's labels computed per chunk of cases on a ``training.backends`` backend (the policy
-travels as its ``to_dict`` document) and put back in case order: the same policy whatever the
-backend, workers or completion order. With ``out_dir`` it resumes like a dataset
+``policies.per_decision.dagger`` on ``spia_process``, base heuristic the SBS of the training
+cases (``policies/single_best.SingleBest.of``: argmax of the mean eq. 5.3 efficiency of the 32
+fixed heuristics, seed B §5.4.2; the summary and the policy file record it), but with the
+efficiencies and each iteration's labels computed per chunk of cases on a ``training.backends``
+backend (the policy travels as its ``to_dict`` document) and put back in case order: the same
+policy whatever the backend, workers or completion order. With ``out_dir`` it resumes like a dataset
 (docs/formats.md#resume): ``manifest.json`` first, then each chunk atomically as
 ``<stage>-LO-HI.npz`` (stage ``sbs`` or ``itI``; it records its run, stage and roll-in policy) with
 a ``.sha256`` sidecar; the manifest and part files are ``training.backends.parts``'s, shared with
@@ -29,9 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo import __version__
-from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3, generate_case
+from assemblyzoo.envs.wing.spia_case import generate_case
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
-from assemblyzoo.planners.scheduling.spia import spia
+from assemblyzoo.policies.origin import MOCK_RUNG, PolicyOrigin
 from assemblyzoo.policies.per_decision import (
     MODEL_FEATURES,
     DecisionRows,
@@ -39,6 +40,8 @@ from assemblyzoo.policies.per_decision import (
     collect,
     spia_process,
 )
+from assemblyzoo.policies.single_best import SingleBest
+from assemblyzoo.provenance import provenance
 from assemblyzoo.training.backends import Backend, LocalBackend
 from assemblyzoo.training.backends.parts import (
     MANIFEST,
@@ -48,6 +51,7 @@ from assemblyzoo.training.backends.parts import (
     write_part,
 )
 from assemblyzoo.training.datasets.spia_dataset import case_seed
+from assemblyzoo.training.single_best import case_efficiencies
 
 FORMAT = "assemblyzoo-per-decision-train-parts"
 FORMAT_VERSION = 1
@@ -87,12 +91,9 @@ class PerDecisionTrainArgs:
 
 
 def heuristic_efficiencies(task: tuple[str, int, int, int]) -> Parts:
-    """Eq. 5.3 efficiency of every fixed heuristic on cases LO..HI-1: ``eff`` (HI-LO, 32)."""
-    profile, seed, lo, hi = task
-    eff = [[efficiency_eq_5_3(c, r.makespan, r.tool_changes)
-            for r in (spia(c.problem, k) for k in range(N_HEURISTICS))]
-           for c in (generate_case(profile, case_seed(seed, c)) for c in range(lo, hi))]
-    return {"cases": np.arange(lo, hi), "eff": np.array(eff, dtype=np.float64)}
+    """Eq. 5.3 efficiency of every fixed heuristic on cases LO..HI-1: ``eff`` (HI-LO, 32)
+    (``training/single_best.case_efficiencies``, the SBS's one source)."""
+    return case_efficiencies(task)
 
 
 def label_chunk(task: tuple[str, int, int, int, int],
@@ -155,6 +156,12 @@ def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
     prepare_folder(parts, identity, resume, names, ("*.npz", "*.sha256", "*.tmp"))
 
 
+def origin_of(args: PerDecisionTrainArgs, sbs: SingleBest) -> PolicyOrigin:
+    """The policy file's provenance: the training cases of ``args``, their SBS, this code."""
+    return PolicyOrigin(args.profile, MOCK_RUNG, args.seed, args.first_case, args.cases, sbs,
+                        package=provenance())
+
+
 def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = None,
                        out_dir: str | Path | None = None, resume: bool = False,
                        progress: Callable[[int], None] | None = None,
@@ -204,11 +211,14 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         return [done[lo] for lo, _ in bounds]  # case order, never completion order
 
     eff = np.vstack([a["eff"] for a in stage("sbs", heuristic_efficiencies, (), {})])
-    sbs = int(np.argmax(eff.mean(axis=0)))
+    best = SingleBest.of(eff, args.profile, args.seed, args.first_case)
+    sbs = best.heuristic
     policy, xs, ys, added = PerDecisionPolicy(base=sbs), [], [], []
+    policy.origin = origin_of(args, best)
     for it in range(args.iterations):
         doc = None if it == 0 else policy.to_dict()
-        digest = doc and hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+        digest = doc and hashlib.sha256(json.dumps(PerDecisionPolicy.model_part(doc),
+                                                   sort_keys=True).encode()).hexdigest()
         chunks = stage(f"it{it}", functools.partial(label_chunk, policy_doc=doc), (sbs,),
                        {"sbs": sbs, "policy": digest})
         xs += [a["x"] for a in chunks]
@@ -225,7 +235,8 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         os.replace(out.with_name(out.name + ".tmp"), out)
     summary = {"out": None if out is None else str(out), "profile": args.profile,
                "cases": args.cases, "first_case": args.first_case, "seed": args.seed,
-               "sbs_heuristic": sbs, "rows": int(sum(added)), "rows_per_iteration": added,
+               "sbs_heuristic": sbs, "sbs": best.to_dict(), "rung": MOCK_RUNG,
+               "rows": int(sum(added)), "rows_per_iteration": added,
                "seconds": time.perf_counter() - t0,
                "backend": getattr(backend, "describe", lambda: {"backend": backend.name})(),
                "resumed_parts": reused[0], "recomputed_parts": recomputed}

@@ -89,8 +89,29 @@ def make_pz_vec_env(name: str, masked: bool, seed: int) -> Any:
     return PettingZooVecEnv(module.parallel_env(**pz_env_kwargs(name, masked)), seed=seed)
 
 
+def _origin(args: RLArgs, env: Any) -> Any:
+    """The model's origin (``training/sb3_files.py``): the env's profile (None off the wing)
+    and the training seed; its episodes are fresh draws, so no named cases."""
+    from assemblyzoo.policies.origin import MOCK_RUNG, PolicyOrigin
+    from assemblyzoo.provenance import provenance
+
+    unwrapped = env.unwrapped if hasattr(env, "unwrapped") else None
+    profile = getattr(unwrapped, "profile", None)
+    if profile is None and pettingzoo_name(args.env) is not None:
+        import importlib
+
+        name = pettingzoo_name(args.env)
+        profile = getattr(importlib.import_module(f"assemblyzoo.envs.{name}").parallel_env(),
+                          "profile", None)
+    return PolicyOrigin(profile, MOCK_RUNG if profile else None, args.seed,
+                        package=provenance())
+
+
 def train(args: RLArgs) -> dict[str, Any]:
-    """Train, save and evaluate; returns the evaluation written to evaluation.json."""
+    """Train, save and evaluate; returns the evaluation written to evaluation.json. The
+    model zip carries its origin (``training/sb3_files.write_origin``)."""
+    from assemblyzoo.training.sb3_files import write_origin
+
     if args.algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {args.algo!r}")
     if args.steps < 1:
@@ -129,6 +150,7 @@ def train(args: RLArgs) -> dict[str, Any]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
+    write_origin(out / "model.zip", pz or args.env, _origin(args, env))
     evaluation = (evaluate_model(model, args, masked) if pz is None
                   else evaluate_pz_model(model, args, masked, pz))
     evaluation.update(args=asdict(args), train_seconds=train_s,
@@ -143,8 +165,8 @@ def train(args: RLArgs) -> dict[str, Any]:
 
 def evaluate_model(model: Any, args: RLArgs, masked: bool) -> dict[str, Any]:
     """Mean reward of the model's greedy actions on held-out episodes; for WingHeuristic-v0
-    also the SBS (best single heuristic on those same episodes' training counterpart), VBS and
-    the closed gap."""
+    also the SBS (``training/single_best.py``: the default training cases of the env's
+    profile, never these episodes), VBS and the closed gap."""
     import gymnasium
 
     import assemblyzoo.envs  # noqa: F401
@@ -163,13 +185,14 @@ def evaluate_model(model: Any, args: RLArgs, masked: bool) -> dict[str, Any]:
             table.append(info["efficiencies"])
     result: dict[str, Any] = {"episodes": args.eval_episodes, "model_mean": float(np.mean(chosen))}
     if wing:
-        from assemblyzoo.training.env_policies import single_best_heuristic
+        from assemblyzoo.training.single_best import single_best
 
         eff = np.array(table)
-        sbs = single_best_heuristic("ch5-1")
+        best = single_best(str(getattr(env.unwrapped, "profile", "ch5-1")))
+        sbs = best.heuristic
         vbs = float(eff.max(axis=1).mean())
         sbs_mean = float(eff[:, sbs].mean())
-        result.update(sbs_heuristic=sbs, sbs_mean=sbs_mean, vbs_mean=vbs,
+        result.update(sbs_heuristic=sbs, sbs=best.to_dict(), sbs_mean=sbs_mean, vbs_mean=vbs,
                       closed_gap=(result["model_mean"] - sbs_mean) / (vbs - sbs_mean)
                       if vbs > sbs_mean else 0.0)
     return result
@@ -219,7 +242,8 @@ def evaluate_pz_model(model: Any, args: RLArgs, masked: bool, name: str) -> dict
         result[f"{policy.replace(':', '_')}_mean"] = r["mean_return"]
     result["baselines"] = baselines
     if name == "wing_auction_v0":
-        from assemblyzoo.training.env_policies import single_best_heuristic
+        from assemblyzoo.training.single_best import single_best
 
-        result["sbs_heuristic"] = single_best_heuristic("ch5-1")
+        best = single_best(str(kwargs.get("profile", "ch5-1")))
+        result["sbs_heuristic"], result["sbs"] = best.heuristic, best.to_dict()
     return result

@@ -169,17 +169,46 @@ EXPECTED_ERRORS: tuple[type[BaseException], ...] = (
 )
 
 
+def interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is Ctrl-C: a ``KeyboardInterrupt``, or an error raised because one
+    arrived inside compiled code. A SIGINT that lands while a numba function returns makes the
+    dispatcher raise ``SystemError: CPUDispatcher(...) returned a result with an exception
+    set`` with the ``KeyboardInterrupt`` as its cause; any error whose cause or context chain
+    holds one counts."""
+    seen: set[int] = set()
+    err: BaseException | None = exc
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def _interrupted(args: argparse.Namespace) -> int:
+    """Ctrl-C: one line that says whether ``--resume`` continues; exit 130."""
+    resume = " rerun the same command with --resume to continue" if hasattr(
+        args, "resume") else ""
+    print(f"interrupted;{resume}" if resume else "interrupted", file=sys.stderr)
+    return 130
+
+
 def run_command(args: argparse.Namespace) -> int:
-    """Run the parsed command under the error contract (module docstring); returns the code."""
+    """Run the parsed command under the error contract (module docstring); returns the code.
+    ``--json PATH`` is checked before the command does any work."""
+    try:
+        from assemblyzoo.cli.common import check_output_file
+
+        check_output_file(getattr(args, "json", None), "--json")
+    except UsageError as exc:
+        _fail(_message(exc), exc.hint)
+        return 2
     if getattr(args, "debug", False):
         return int(importlib.import_module(args._command_module).run(args) or 0)
     try:
         return int(importlib.import_module(args._command_module).run(args) or 0)
     except KeyboardInterrupt:
-        resume = " rerun the same command with --resume to continue" if hasattr(
-            args, "resume") else ""
-        print(f"interrupted;{resume}" if resume else "interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(args)
     except CheckFailed as exc:
         _fail(_message(exc))
         return 1
@@ -197,6 +226,10 @@ def run_command(args: argparse.Namespace) -> int:
             hint = "start one with 'ray start --head', or drop --address to start a local one"
         _fail(_message(exc), hint)
         return 2
+    except SystemError as exc:
+        if interrupted(exc):  # Ctrl-C inside compiled code (numba): see interrupted()
+            return _interrupted(args)
+        raise
     except ImportError as exc:
         extra = _missing_extra(exc)
         if extra is None:
@@ -211,13 +244,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     refuses). ``--help`` and ``--version`` print and raise ``SystemExit(0)``, as argparse
     does."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(argv)
-    try:
+    try:  # Ctrl-C while the parser imports the command's module is Ctrl-C too
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
     except SystemExit as exc:
         if exc.code in (0, None):
             raise
         return int(exc.code) if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     if args.command is None:
         parser.print_help()
         return 0

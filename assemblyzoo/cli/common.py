@@ -97,6 +97,15 @@ positive_int = int_at_least(1)
 non_negative_int = int_at_least(0)
 
 
+def seed_int(text: str) -> int:
+    """An argparse type: a seed, an integer >= 0 (``np.random.default_rng`` takes no negative
+    seed; the message names the option instead of numpy's text)."""
+    value = _number(text, int)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is an integer >= 0, got {value}")
+    return value
+
+
 def positive_float(text: str) -> float:
     """An argparse type: a finite number > 0."""
     value = _number(text, float)
@@ -157,6 +166,37 @@ def profile_sets(text: str) -> list[str]:
 
 
 # -- checks that involve several options or the environment
+
+def refuse_option(option: str, why: str, hint: str | None = None) -> None:
+    """An option that does not apply to the rest of the command is an error, never silently
+    ignored (docs/cli.md#error-contract): ``error: <option> <why>``."""
+    raise UsageError(f"{option} {why}", hint=hint)
+
+
+def check_output_file(path: str | None, option: str = "--out", *, suffixes: tuple[str, ...] = (),
+                      overwrite: bool = True) -> None:
+    """Check an output file path before any work (docs/cli.md#error-contract): not a folder,
+    its folder creatable, not inside another run's ``*.parts/`` folder (the resumable parts of
+    ``dataset`` and ``train per-decision``), with one of ``suffixes`` when given, and absent
+    unless ``overwrite``. ``None`` and ``-`` (stdout) pass. Nothing is created."""
+    if path is None or path == "-":
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {path} is a folder, not a file")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {path}: expected a {' or '.join(suffixes)} file name")
+    for parent in p.parents:
+        if parent.name.endswith(".parts"):
+            raise UsageError(f"{option} {path}: inside {parent}/, the finished parts of "
+                             f"another run; write elsewhere")
+        if parent.exists():
+            if not parent.is_dir():
+                raise UsageError(f"{option} {path}: {parent} is a file, not a folder")
+            break
+    if p.exists() and not overwrite:
+        raise UsageError(f"{option} {path}: the file exists", hint="choose another path or "
+                         "delete it")
 
 def add_address_option(parser: argparse.ArgumentParser) -> None:
     """``--address``: the Ray cluster of ``--backend ray`` (one help text for every command)."""

@@ -10,23 +10,23 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from assemblyzoo.cli.common import add_address_option
+from assemblyzoo.cli.common import add_address_option, positive_int, seed_int
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", choices=["spia"], help="the dataset to generate")
     parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
                         help="failure profile set of the cases (seed B Table 5.1)")
-    parser.add_argument("--cases", type=int, default=1000, help="leftover cases (rows)")
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--cases", type=positive_int, default=1000,
+                        help="leftover cases (rows)")
+    parser.add_argument("--seed", type=seed_int, default=0,
                         help="dataset seed: case i uses case_seed(seed, i)")
     parser.add_argument("--out", required=True, help="the Parquet file to write")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the chunks run: local processes or a Ray cluster")
     add_address_option(parser)
-    parser.add_argument("--workers", type=int, default=1,
+    parser.add_argument("--workers", type=positive_int, default=1,
                         help="worker processes (local) or CPUs of a local Ray cluster")
     parser.add_argument("--resume", action="store_true",
                         help="continue an interrupted run of the same options from its parts")
@@ -36,20 +36,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from assemblyzoo.cli.common import progress_enabled
+    from assemblyzoo.cli import interrupted
+    from assemblyzoo.cli.common import check_output_file, progress_enabled
     from assemblyzoo.errors import UsageError
     from assemblyzoo.progress import progress_bar
     from assemblyzoo.training.backends import make_backend
     from assemblyzoo.training.backends.dataset import PartIssue, generate_dataset, parts_folder
 
-    if args.cases < 1:
-        raise UsageError(f"--cases must be >= 1, got {args.cases}")
-    if args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address is for the ray backend", hint="add --backend ray")
-    if Path(args.out).is_dir():
-        raise UsageError(f"--out {args.out} is a folder", hint="name the Parquet file to write")
+    check_output_file(args.out, suffixes=(".parquet",))
     backend = make_backend(args.backend, args.workers, args.address)  # ray: an extra
     parts, done = parts_folder(args.out), [0]
 
@@ -65,7 +61,9 @@ def run(args: argparse.Namespace) -> int:
                           desc="spia dataset", unit="cases") as bar:
             frame = generate_dataset(args.profile, args.cases, args.seed, args.out, backend,
                                      args.resume, tick, on_issue=warn)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as exc:
+        if not interrupted(exc):  # Ctrl-C, also inside compiled code (cli.interrupted)
+            raise
         print(f"interrupted: {done[0]} of {args.cases} cases done in {parts}; rerun the same "
               f"command with --resume", file=sys.stderr)
         return 130

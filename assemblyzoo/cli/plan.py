@@ -12,9 +12,11 @@ import time
 
 from assemblyzoo.cli.common import (
     add_json_option,
+    check_output_file,
     positive_float,
     positive_int,
     progress_enabled,
+    seed_int,
     write_json,
 )
 from assemblyzoo.errors import UsageError
@@ -33,7 +35,7 @@ def task_name(text: str) -> str:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("task", type=task_name, help="chair, stairs-N or grid-N")
-    parser.add_argument("--seed", type=int, default=0, help="planner seed (Alg. 1 run)")
+    parser.add_argument("--seed", type=seed_int, default=0, help="planner seed (Alg. 1 run)")
     parser.add_argument("--budget", type=positive_int, default=2_000_000,
                         help="work budget: assignments + min-conflicts steps")
     parser.add_argument("--time-limit", type=positive_float, default=None,
@@ -56,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from assemblyzoo.planners.csp.anytime import anytime_regrasp
 
     task = task_for(args.task)
+    out = args.out or f"runs/plan-{task.name}-s{args.seed}.json"
+    check_output_file(out, suffixes=(".json",))
     problem = build_problem(task, scaling_params(args.task, args.sampling_seed),
                             use_cache=not args.no_cache, progress=progress_enabled(args))
     t0 = time.perf_counter()
@@ -83,7 +87,6 @@ def run(args: argparse.Namespace) -> int:
                "precompute_from_cache": problem.from_cache, "curve": curve,
                "stats": best.stats.as_dict()}
     plan = export_plan(problem, best.assignment, n_robots, {"planner": summary})
-    out = args.out or f"runs/plan-{task.name}-s{args.seed}.json"
     write_json(plan, out)
     if not args.quiet and args.json != "-":
         print(f"{task.name}: {best.regrasps} of {len(problem.csp.transfers)} potential "

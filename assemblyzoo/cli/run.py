@@ -25,6 +25,7 @@ from assemblyzoo.cli.common import (
     positive_float,
     positive_int,
     progress_enabled,
+    seed_int,
     write_json,
 )
 from assemblyzoo.errors import UsageError
@@ -61,7 +62,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                                            f"paper {PRESETS['paper']['cases']})")
     parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
                         help="failure profile set (seed B Table 5.1)")
-    parser.add_argument("--seed", type=int, default=d.seed, help="one seed for everything")
+    parser.add_argument("--seed", type=seed_int, default=d.seed, help="one seed for everything")
     parser.add_argument("--cell", default=d.cell,
                         help="'mock' (seed B's wing) or a generated wing 'pairs=P[,density=D]'")
     parser.add_argument("--workers", type=positive_int, default=None,

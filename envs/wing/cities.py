@@ -1,19 +1,27 @@
 """Leftover cities (seed B §3.3): groups of adjacent leftover holes scheduled as one unit.
 
 A city is the holes skipped in one failure, or a group of holes relegated from the overlap
-region, split so that it stays on one rib or spar bay, needs one tool and holds at most
-``max_city_holes`` holes (docs/wing-cell.md#cities; seed B reports cities of 2 to 16 holes). Its
-centroid is the mean of its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3).
+region. Seed B §6.2.1: the leftover tasks "are grouped into task cities primarily by the
+particular failure during which they were skipped", and "failures that result in city residing
+on two different ribs or spars are split into two cities": a skipped run is split where the
+structural member (a rib, or a spar: ``structural_members``) changes, where the tool changes
+(a city needs one tool, seed B §5.5.1) and into at most ``max_city_holes`` holes
+(docs/wing-cell.md#cities; seed B reports cities of 2 to 16 holes). Its centroid is the mean of
+its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.types import WingCell
+
+#: a spar bay's element name: its spar, then ``_b`` and the bay number (geometry.element_names)
+_BAY = re.compile(r"^(?P<member>.+)_b\d+$")
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,24 +35,40 @@ class Cities:
     service_time: NDArray[np.float64]  # (n_c,) s
     tool: NDArray[np.int64]  # (n_c,) the one tool of the city's holes
     owner: NDArray[np.int64]  # (n_c,) robot of the initial leftover schedule
+    # (n_c,) city of its owner's extended part, serviced first (seed B §3.3.1); None: none is
+    extended: NDArray[np.bool_] | None = None
 
     def __len__(self) -> int:
         return len(self.holes)
 
     def ability(self, cell: WingCell) -> NDArray[np.bool_]:
         """(n_robots, n_c): robot k reaches every hole of city c."""
-        hole_ability = cell.ability()
-        return np.array([[hole_ability[k, h].all() for h in self.holes]
-                         for k in range(cell.n_robots)], dtype=bool).reshape(cell.n_robots, -1)
+        return city_ability(cell.ability(), self.holes, cell.n_robots)
 
 
-def _split(run: NDArray[np.int64], element: NDArray[np.int64], tool: NDArray[np.int64],
+def city_ability(hole_ability: NDArray[np.bool_], holes: tuple[NDArray[np.int64], ...],
+                 n_robots: int) -> NDArray[np.bool_]:
+    """(n_robots, n_c): robot k reaches every hole of each city of ``holes``."""
+    return np.array([[hole_ability[k, h].all() for h in holes] for k in range(n_robots)],
+                    dtype=bool).reshape(n_robots, -1)
+
+
+def structural_members(cell: WingCell) -> NDArray[np.int64]:
+    """(n,) id of each hole's structural member (seed B §6.2.1): its rib, or its spar for a
+    spar bay (``front_b03`` is on the ``front`` spar); other element names are members."""
+    names = [m.group("member") if (m := _BAY.match(n)) else n for n in cell.element_names]
+    ids = {n: i for i, n in enumerate(dict.fromkeys(names))}
+    per_element = np.array([ids[n] for n in names], dtype=np.int64)
+    return per_element[cell.element] if len(per_element) else np.zeros(cell.n_holes, np.int64)
+
+
+def _split(run: NDArray[np.int64], member: NDArray[np.int64], tool: NDArray[np.int64],
            max_holes: int) -> list[NDArray[np.int64]]:
-    """Split a run of holes where the structural element or the tool changes (a city needs
-    one tool, seed B §5.5.1), then into <= max_holes."""
+    """Split a run of holes where the structural member or the tool changes (seed B §6.2.1,
+    §5.5.1), then evenly into pieces of at most ``max_holes``."""
     if len(run) == 0:
         return []
-    cuts = np.flatnonzero((element[run][1:] != element[run][:-1])
+    cuts = np.flatnonzero((member[run][1:] != member[run][:-1])
                           | (tool[run][1:] != tool[run][:-1])) + 1
     out = []
     for piece in np.split(run, cuts):
@@ -54,14 +78,16 @@ def _split(run: NDArray[np.int64], element: NDArray[np.int64], tool: NDArray[np.
 
 
 def make_cities(cell: WingCell, runs: list[tuple[int, NDArray[np.int64]]],
-                max_city_holes: int = 16) -> Cities:
-    """Cities from ``runs``: (owner robot, hole indices in service order) pairs."""
-    holes, owner = [], []
-    for robot, run in runs:
-        for piece in _split(np.asarray(run, np.int64), cell.element, cell.tool,
-                            max_city_holes):
+                max_city_holes: int = 16, extended: list[bool] | None = None) -> Cities:
+    """Cities from ``runs``: (owner robot, hole indices in service order) pairs; ``extended``
+    (one flag per run) marks the runs of their owner's extended part (§3.3.1)."""
+    member = structural_members(cell)
+    holes, owner, first = [], [], []
+    for n, (robot, run) in enumerate(runs):
+        for piece in _split(np.asarray(run, np.int64), member, cell.tool, max_city_holes):
             holes.append(piece)
             owner.append(robot)
+            first.append(bool(extended[n]) if extended is not None else False)
     x = np.array([cell.x[h].mean() for h in holes])
     y = np.array([cell.y[h].mean() for h in holes])
     radius = np.array([np.hypot(cell.x[h] - cx, cell.y[h] - cy).max()
@@ -74,4 +100,5 @@ def make_cities(cell: WingCell, runs: list[tuple[int, NDArray[np.int64]]],
         service_time=np.array([cell.service_time[h].sum() for h in holes]).reshape(-1),
         tool=np.array([cell.tool[h[0]] for h in holes], dtype=np.int64).reshape(-1),
         owner=np.array(owner, dtype=np.int64).reshape(-1),
+        extended=None if extended is None else np.array(first, dtype=bool).reshape(-1),
     )

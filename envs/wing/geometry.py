@@ -50,13 +50,16 @@ RIB_TOOL = {1: 3, 0: 1}  # keyed by k % 2
 N_TOOL_BANDS = 4
 
 #: Conditions of assembly (DECISION, docs/wing-cell.md#conditions-of-assembly): the components
-#: missing in each COA, as element names. COA 2 misses one rib (seed B footnote 3: a missing rib
-#: made the greedy robots converge): rib07 (x = 12 ft), which lies on the boundary between the robot
-#: pairs of the fair partitions — there its absence helps the greedy (``greedy.py`` says why); each
-#: further COA misses more.
+#: missing in each COA, as element names. COA 2 misses one rib inside a pair's region, as seed B
+#: footnote 3 has it ("a rib missing from this COA, causing the robots to move toward each
+#: other, leading to long wait times" for the greedy): rib05 (x = 8 ft, inside pair 1's
+#: 0-12 ft). Measured (``bench two-stage --cases 100 --coas 2``, defaults): the greedy's COA 2
+#: mean is 87.5 % against COA 1's 92.7 % without rib05; without rib03 (x = 4 ft) 93.4 %, and
+#: without rib07 (x = 12 ft, on the pair boundary, the choice before issue 25) 90.0 %, where the
+#: missing rib helps the greedy. Each further COA misses more (they keep rib07).
 COA_MISSING: dict[int, tuple[str, ...]] = {
     1: (),
-    2: ("rib07",),
+    2: ("rib05",),
     3: ("rib07", "rib11"),
     4: ("rib04", "rib07", "rib11", "rear_b13"),
     5: ("rib04", "rib07", "rib11", "rib14", "rear_b12", "rear_b13", "front_b02"),

@@ -15,6 +15,17 @@ from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.planners.scheduling.spia import spia
 
 
+def named_case_seed(options: dict | None) -> int | None:
+    """The failure-instance seed ``options["case_seed"]`` of a wing env's ``reset`` (None:
+    draw one); ``ValueError`` unless it is an integer >= 0 (docs/envs.md#wing-auction)."""
+    if not options or options.get("case_seed") is None:
+        return None
+    value = options["case_seed"]
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise ValueError(f"options['case_seed'] must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
 class WingHeuristicEnv(gymnasium.Env):
     """One-step contextual bandit over the 32 SPIA heuristics (seed B §5.4.2).
 
@@ -34,7 +45,9 @@ class WingHeuristicEnv(gymnasium.Env):
     ``info["reward_efficiency"]`` equals the reward.
 
     ## Starting State
-    A case drawn with ``self.np_random`` on ``reset(seed)``.
+    A case drawn with ``self.np_random`` on ``reset(seed)``; ``reset(options={"case_seed":
+    S})`` plays failure instance S instead (case c of dataset seed s is
+    ``spia_dataset.case_seed(s, c)``: ``evaluate --dataset-seed s --cases LO:HI``).
 
     ## Episode End
     After one step (terminated). A second step raises ``EpisodeEndedError``: call ``reset()``.
@@ -52,6 +65,7 @@ class WingHeuristicEnv(gymnasium.Env):
     * v0, revised (issue 15; kept as v0 since nothing was released): a step after the
       episode's one step raises ``EpisodeEndedError`` (it paid every further heuristic's
       reward on the same case).
+    * v0, revised (issue 26): ``reset(options={"case_seed": S})`` names the case.
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 1}
@@ -89,7 +103,9 @@ class WingHeuristicEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        case_seed = int(self.np_random.integers(0, 2**31 - 1))
+        case_seed = named_case_seed(options)
+        if case_seed is None:
+            case_seed = int(self.np_random.integers(0, 2**31 - 1))
         self._case = generate_case(self.profile, case_seed, self.coa)
         self._all = None
         self._targets = [None] * self.case.problem.n_robots

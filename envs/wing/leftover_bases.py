@@ -165,7 +165,8 @@ def _initial(plan: NominalPlan, nominal: NominalExecution, cities: Cities,
     market = Market(cities.service_time, cities.x, cities.y, cities.radius, ability,
                     np.full(cell.n_robots, nominal.end), cell.beta, thr)
     owner = _reassign_owners(ability, cities.owner)
-    seqs, init = initial_leftover_schedule(market, ability, owner, plan.leftover_start_x, thr)
+    seqs, init = initial_leftover_schedule(market, ability, owner, plan.leftover_start_x, thr,
+                                           cities.extended)
     return seqs, init.unsafe
 
 

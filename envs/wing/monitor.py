@@ -2,17 +2,24 @@
 (docs/formats.md#schedule-file).
 
 Seed B's active collision avoidance (Appendix A.1.4) watched the robots' poses and checked
-safety envelopes for intersection. Here a schedule is checked twice:
+safety envelopes for intersection. Here a schedule is checked in this order:
 
-- the 2D separation rule of seed B §3.2.2 / §3.3.3 (centroid distance minus both radii, at
-  least alpha * d_ee) over every pair of coincident intervals of two robots, exactly, by the
-  file's own checker (``envs/wing/export.py``): an interval with a position occupies it, an
-  ``idle`` robot standing at a hole included; null is out of the cell; a gap (a version-1
-  file) is read as the robot staying where its previous interval left it;
-- replayed in the MuJoCo cell under the same reading: at every interval start and midpoint
-  each arm moves by IK to its current end-effector centre (drill normal to the skin, a small
-  standoff) or parks when out, and the monitor records every contact and the minimum 3D
-  distance between arms (m).
+- every check of the file's own checker (``envs/wing/export.check_schedule_dict``): each hole
+  of the cell drilled exactly once, task references, service times, the 2D separation rule of
+  seed B §3.2.2 / §3.3.3 (centroid distance minus both radii, at least alpha * d_ee) over every
+  pair of coincident intervals of two robots, exactly, and tools. An interval with a position
+  occupies it, an ``idle`` robot standing at a hole included; null is out of the cell; a gap
+  (a version-1 file) is read as the robot staying where its previous interval left it;
+- replayed in the MuJoCo scene of the file's own cell (``viewer.scene_for_schedule``: its
+  robots, and from format 3 its holes' elements as the fixture) under the same reading: at
+  every interval start and midpoint each arm moves by IK to its current end-effector centre
+  (drill normal to the skin, a small standoff) or parks when out, and the monitor records
+  every contact and the minimum 3D distance between arms (m);
+- reach: every interval with a position, not only the frames checked, is solved by IK
+  (``unreachable_intervals``); a target outside its arm's reach fails the check unless
+  allowed. The planners' reach is the planar disc of docs/wing-cell.md#robots (12.7 ft), the
+  arm's 3D reach 12.45 ft (docs/scenes.md#reach-map), so a schedule can put an end effector in
+  the band between: a real finding of the check, not one of its tolerances.
 
 The minimum distance (issue 17) is :class:`ArmDistance`: one compiled bounding-sphere bound
 over every pair of arm geoms skips the pairs that cannot beat the smallest distance found so far,
@@ -39,6 +46,8 @@ Best = tuple[float, str, float]
 #: A pair is skipped only when its bound clears the running minimum (and 0) by this much (m),
 #: far above mj_geomDistance's convex-solver tolerance.
 BOUND_SLACK = 1e-3
+#: at most this many unreachable intervals are listed (all are counted)
+MAX_LISTED = 100
 
 
 def check_times(schedule: Mapping[str, Any], max_frames: int) -> np.ndarray:
@@ -53,18 +62,49 @@ def check_times(schedule: Mapping[str, Any], max_frames: int) -> np.ndarray:
 
 
 def explicit_schedule(schedule: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``schedule`` with every robot's gaps filled as the checker reads them, and the 2D
-    separation report of ``export.separation_report``. Raises ``CellSchemaError`` (a
-    ``ScenarioError``) naming the field of a malformed schedule."""
-    from assemblyzoo.envs.wing.export import robot_intervals, separation_report
+    """``schedule`` with every robot's gaps filled as the checker reads them, and the report of
+    ``export.check_schedule_dict`` (coverage, task references, service times, separation,
+    tools). Raises ``CellSchemaError`` (a ``ScenarioError``) naming the field of a malformed
+    schedule."""
+    from assemblyzoo.envs.wing.export import check_schedule_dict, robot_intervals
 
-    intervals, gaps = robot_intervals(schedule)
+    report = check_schedule_dict(schedule)  # type: ignore[arg-type]
+    intervals, _ = robot_intervals(schedule)
     doc = dict(schedule)
     doc["robots"] = [dict(r, timeline=ivs) for r, ivs in zip(schedule["robots"], intervals,
                                                               strict=True)]
-    report = separation_report(doc, intervals)
-    report["gaps"] = gaps
     return doc, report
+
+
+def unreachable_intervals(doc: Mapping[str, Any], scene: Any, standoff: float
+                          ) -> list[dict[str, Any]]:
+    """Every interval with a position that its robot's arm cannot reach in the scene (drill
+    normal to the skin, tip ``standoff`` m above), every interval, not only the frames
+    checked: robot, start, end, kind, task, x, y (ft) and ``distance_ft`` from the base. One
+    batched IK per robot over its distinct targets (``kinematics.drill_ik``)."""
+    from assemblyzoo.envs.wing import kinematics as kin
+    from assemblyzoo.envs.wing.scene import feet_to_world
+
+    by_name = {str(r["name"]): r["timeline"] for r in doc["robots"]}
+    bases = {r.name: r.base for r in scene.cell.robots}
+    out: list[dict[str, Any]] = []
+    for k, name in enumerate(scene.robots):
+        ivs = [iv for iv in by_name.get(name, []) if iv.get("x") is not None]
+        distinct = sorted({(float(iv["x"]), float(iv["y"])) for iv in ivs})
+        if not distinct:
+            continue
+        xy = np.array(distinct, dtype=np.float64)
+        _, ok = kin.drill_ik(feet_to_world(xy[:, 0], xy[:, 1]), scene.base_pos[k].copy(),
+                             float(scene.base_yaw[k]), standoff)
+        far = {t for t, good in zip(distinct, ok.tolist(), strict=True) if not good}
+        bx, by = bases[name]
+        out += [{"robot": name, "start": float(iv["start"]), "end": float(iv["end"]),
+                 "kind": iv["kind"], "task": iv.get("task"), "x": float(iv["x"]),
+                 "y": float(iv["y"]),
+                 "distance_ft": math.hypot(float(iv["x"]) - bx, float(iv["y"]) - by)}
+                for iv in ivs if (float(iv["x"]), float(iv["y"])) in far]
+    out.sort(key=lambda u: (u["start"], u["robot"]))
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
@@ -247,15 +287,12 @@ class FrameTargets:
         return out, np.array([ok[i] for ok in self.ok], dtype=bool)
 
 
-def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
-                     standoff: float = 0.005, progress: bool = False) -> dict[str, Any]:
-    """Check ``schedule`` in 2D and replay it in 3D (see the module docstring); the
-    JSON-ready keys of ``assemblyzoo verify wing``."""
+def _replay(doc: dict[str, Any], scene: Any, max_frames: int, standoff: float,
+            progress: bool) -> dict[str, Any]:
+    """The 3D replay of the module docstring: contacts, the minimum arm distance and the
+    frames whose target an arm cannot reach."""
     from assemblyzoo.envs.collision import CollisionQuery
-    from assemblyzoo.envs.wing.viewer import scene_for_schedule
 
-    doc, sep = explicit_schedule(schedule)
-    scene = scene_for_schedule(doc)
     query = CollisionQuery(scene.model, scene.prefixes)
     times = check_times(doc, max_frames)
     contacts: list[dict[str, Any]] = []
@@ -276,18 +313,52 @@ def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
             contacts.append({"time": float(t), "geom1": c.geom1, "geom2": c.geom2,
                              "robot1": c.owner1, "robot2": c.owner2, "dist": c.dist})
         best = distance.update(float(t), best)  # query.contacts left the frame's geom poses
-    min_sep = sep["min_separation"]
-    return {
-        "passed": sep["separation_violations"] == 0 and not contacts,
-        "separation_violations": sep["separation_violations"],
-        "violations": sep["violations"],
-        "min_separation_2d_ft": float(min_sep) if math.isfinite(min_sep) else None,
-        "alpha_d_ee_ft": sep["alpha_d_ee"],
-        "gaps": sep["gaps"],
-        "contacts": contacts,
-        "min_distance_m": None if not np.isfinite(best[0]) else float(best[0]),
-        "min_distance_pair": best[1],
-        "min_distance_time": best[2],
-        "frames_checked": int(len(times)),
-        "unreachable": unreachable,
+    return {"contacts": contacts,
+            "min_distance_m": None if not np.isfinite(best[0]) else float(best[0]),
+            "min_distance_pair": best[1], "min_distance_time": best[2],
+            "frames_checked": int(len(times)), "unreachable": unreachable}
+
+
+def _problems_3d(result: dict[str, Any], allow_unreachable: bool) -> list[str]:
+    """One line per failed 3D check: contacts, then unreachable poses (unless allowed)."""
+    out = []
+    if result["contacts"]:
+        c = result["contacts"][0]
+        out.append(f"{len(result['contacts'])} 3D contacts; first: {c['geom1']} and "
+                   f"{c['geom2']} at {c['time']:.0f} s")
+    far = result["unreachable_intervals"]
+    if far and not allow_unreachable:
+        u = far[0]
+        n = result["unreachable_count"]
+        out.append(f"{n} interval{'s' if n > 1 else ''} put{'' if n > 1 else 's'} an end "
+                   f"effector where its arm cannot reach; first: {u['robot']} at "
+                   f"{u['start']:.0f} s, ({u['x']:.2f}, {u['y']:.2f}) ft, {u['distance_ft']:.2f} "
+                   f"ft from its base (give --allow-unreachable to report them only)")
+    return out
+
+
+def monitor_schedule(schedule: Mapping[str, Any], max_frames: int = 2000,
+                     standoff: float = 0.005, progress: bool = False,
+                     allow_unreachable: bool = False) -> dict[str, Any]:
+    """Check ``schedule`` in 2D (every check of ``export.check_schedule_dict``) and replay it
+    in 3D in its own cell (see the module docstring); the JSON-ready keys of ``assemblyzoo
+    verify wing``. ``passed``: no problem of the 2D checks, no contact and, unless
+    ``allow_unreachable``, no interval whose target its arm cannot reach."""
+    from assemblyzoo.envs.wing.viewer import scene_for_schedule
+
+    doc, report = explicit_schedule(schedule)
+    scene = scene_for_schedule(doc)
+    far = unreachable_intervals(doc, scene, standoff)
+    result: dict[str, Any] = {
+        **{k: v for k, v in report.items() if k not in ("min_separation", "alpha_d_ee",
+                                                        "passed", "problems")},
+        "min_separation_2d_ft": (float(report["min_separation"])
+                                 if math.isfinite(report["min_separation"]) else None),
+        "alpha_d_ee_ft": report["alpha_d_ee"],
+        **_replay(doc, scene, max_frames, standoff, progress),
+        "unreachable_count": len(far), "unreachable_intervals": far[:MAX_LISTED],
+        "allow_unreachable": bool(allow_unreachable),
     }
+    result["problems"] = report["problems"] + _problems_3d(result, allow_unreachable)
+    result["passed"] = not result["problems"]
+    return result

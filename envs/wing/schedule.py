@@ -37,6 +37,7 @@ from assemblyzoo.planners.scheduling.timeline import (
     OVERLAP_EPS,
     REPAIR,
     TASK,
+    TOOL_CHANGE,
     WAIT,
     Timeline,
 )
@@ -50,6 +51,11 @@ CITY_ID_BASE = 100_000  # task id of city c is CITY_ID_BASE + c; a nominal task'
 #: (which holds the kinds the schedulers produce; an idle robot is none of those).
 IDLE = 4
 KIND_NAMES_EXPLICIT: tuple[str, ...] = (*KIND_NAMES, "idle")
+#: The methods whose leftover stage models tools (seed B Ch. 5: SPIA, and the rollout and the
+#: oracle on its tool-typed cases): tool_change intervals where a robot's next task needs
+#: another tool. The nominal stage of every method, and the leftover stage of the Ch. 3
+#: methods (two-stage, no-optimisation, greedy), have no tools (seed B Ch. 3).
+TOOL_MODEL_METHODS: frozenset[str] = frozenset({"spia", "rollout", "optimum"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,9 +148,10 @@ def run_two_stage(plan: NominalPlan, failures: FailureInstance, optimise: bool =
     ability = cities.ability(cell)
     t0 = np.full(cell.n_robots, nominal.end)
     market = Market(cities.service_time, cities.x, cities.y, cities.radius, ability, t0,
-                    cell.beta, cell.separation_threshold)
+                    cell.beta, cell.separation_threshold, plan.params.margin_test,
+                    plan.params.clearance, cell.d_ee)
     seqs, init = initial_leftover_schedule(market, ability, cities.owner, plan.leftover_start_x,
-                                           cell.separation_threshold)
+                                           cell.separation_threshold, cities.extended)
     stats: dict[str, float] = {"cities": len(cities), "initial_unsafe": init.unsafe,
                                "initial_reassigned": init.reassigned,
                                "initial_fallback": init.fallback}
@@ -339,6 +346,70 @@ def run_optimum(plan: NominalPlan, failures: FailureInstance, time_limit: float 
              "leftover_lower_bound": result.lower_bound, "optimum_gap": result.gap,
              "proven_optimal": int(result.proven), "time_limit": float(time_limit)}
     return _with_leftover(plan, "optimum", nominal, case, result.timelines, stats)
+
+
+def stage_models(sched: WingSchedule) -> dict[str, bool]:
+    """Which stages of ``sched`` model tool changes (``TOOL_MODEL_METHODS``; a method of
+    another name models them where its leftover stage holds a tool change)."""
+    leftover = sched.method in TOOL_MODEL_METHODS or any(
+        bool(np.any((t.kind == TOOL_CHANGE) & (t.start >= sched.leftover_start - OVERLAP_EPS)))
+        for t in sched.timelines)
+    return {"nominal": False, "leftover": leftover}
+
+
+def _stage_tasks(sched: WingSchedule, leftover: bool) -> list[NDArray[np.int64]]:
+    """Per robot the task ids of one stage's task intervals, in time order (a leftover
+    interval starts at or after ``leftover_start``)."""
+    out = []
+    for t in sched.timelines:
+        late = t.start >= sched.leftover_start - OVERLAP_EPS
+        out.append(t.task[(t.kind == TASK) & (late if leftover else ~late)])
+    return out
+
+
+def tool_switches(tools: Sequence[NDArray[np.int64]]) -> int:
+    """Tool changes that per-robot tool sequences need: one wherever a robot's next task
+    needs another tool than its previous one; the first tool is free (``spia_case``)."""
+    return int(sum(int(np.sum(t[1:] != t[:-1])) for t in tools))
+
+
+def nominal_figures(plan: NominalPlan, sched: WingSchedule) -> dict[str, float | int]:
+    """``metrics.nominal`` of the schedule file (docs/formats.md#schedule-file): the stage's
+    end (s) and the tool changes its sequences need (the stage models none, seed B Ch. 3)."""
+    cell = plan.cell
+    tools = [cell.tool[np.searchsorted(cell.hole_id, ids)] for ids in _stage_tasks(sched, False)]
+    return {"end": float(sched.leftover_start), "tool_changes": tool_switches(tools)}
+
+
+def leftover_figures(plan: NominalPlan, sched: WingSchedule, tool_change_time: float
+                     ) -> dict[str, float | int]:
+    """``metrics.leftover`` of the schedule file (docs/formats.md#schedule-file): figures of
+    the leftover stage that every method shares, so that methods compare on one model.
+
+    ``start`` (s), ``tasks`` and ``holes`` (counts), ``makespan`` (s from ``start`` to the
+    stage's last interval, under the method's own model), ``tool_changes`` (what the robots'
+    task sequences need, first tool free: the stage's tool_change intervals where it models
+    tools) and ``makespan_tool_model``: the leftover makespan under the tool model of seed B
+    Ch. 5 — the stage's own where it models tools, else its sequences re-timed with a tool
+    change of ``tool_change_time`` s at each change and execution-time waits for separation,
+    as Table 5.4's baseline is timed (``spia_case.timed_with_tool_changes``)."""
+    from assemblyzoo.envs.wing.spia_case import timed_with_tool_changes
+
+    c, t_l = sched.cities, sched.leftover_start
+    seqs = [(ids - CITY_ID_BASE).tolist() for ids in _stage_tasks(sched, True)]
+    makespan = max(0.0, sched.makespan - t_l)
+    if stage_models(sched)["leftover"]:
+        changes = sum(int(np.sum((t.kind == TOOL_CHANGE) & (t.start >= t_l - OVERLAP_EPS)))
+                      for t in sched.timelines)
+        tool_model = makespan
+    else:
+        changes = tool_switches([c.tool[np.asarray(s, np.int64)] for s in seqs])
+        timed = timed_with_tool_changes(c, seqs, t_l, tool_change_time,
+                                        plan.cell.separation_threshold)
+        tool_model = max([0.0] + [t.finish - t_l for t in timed if len(t)])
+    return {"start": float(t_l), "tasks": len(c), "holes": int(sum(len(h) for h in c.holes)),
+            "makespan": float(makespan), "tool_changes": int(changes),
+            "makespan_tool_model": float(tool_model)}
 
 
 def run_case(plan: NominalPlan, failures: FailureInstance, method: str) -> WingSchedule:

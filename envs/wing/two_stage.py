@@ -8,7 +8,27 @@ partitions (§3.3.1, planners/scheduling/leftover.py) and re-balanced by the mar
 (§3.3.2), starting once every robot has finished the nominal stage; no failures occur in the
 leftover stage (§3.4.2).
 
-DECISIONS where seed B is silent (see also docs/decisions.md#wing-cell):
+Where the re-balancing work comes from (``PlanParams.relegation``, issue 25), by name:
+
+- ``"middle-spar"`` (default): seed B Fig. 3.8, "the middle spar ... offers regions where all
+  the robots are able to service tasks in the workload re-balancing stage", and §3.3.1's
+  extended parts, "the l_t,i part of r_b,i's partition, and the l*_t,i part of r_t,i": a
+  chordwise band between the two robots of each pair. The middle spar is relegated and the
+  band of each case (it and the skipped cities near it) is each robot's extended part,
+  serviced first; envs/wing/middle_spar.py holds the pieces and their measurements.
+- ``"spanwise-band"``: the reading before issue 25, a band of ``overlap_width`` ft on the
+  boundary between pairs i and i + 1, shared by r_t,i and r_b,i+1 (decisions below).
+
+Measured with ``assemblyzoo bench two-stage --cases 100 --alternatives`` (5 COAs x 100, ch4-1,
+seed 0; the table is in docs/decisions.md#wing-cell): with the buyer's margin test and the
+alpha d_ee clearance (planners/scheduling/market.py) the middle spar gives two-stage
+98.40 +- 0.88 % (min 94.78), greedy 88.77 +- 3.42 % (min 78.3), 39.2 cities and 360 leftover
+holes per case; the spanwise band 98.26 +- 0.90 % (min 94.81), greedy 91.86 +- 2.63 %
+(min 82.4), 21.6 cities and 159 holes (thesis Table 3.2: 98.5 +- 0.92 %, min 93.1; greedy
+85.0 +- 4.27 %, min 72.4; §3.4.1 about 45 cities, §3.4.2 "40 cities versus 400 holes"). The
+middle spar is closer on five of Table 3.2's six figures and on the cities.
+
+DECISIONS where seed B is silent (see also docs/decisions.md#wing-cell), for the spanwise band:
 
 - The overlap region between pairs i and i + 1 is the band of ``overlap_width`` ft centred on
   their boundary in the fair partitions of the whole COA. Its bottom-side holes extend the
@@ -18,63 +38,100 @@ DECISIONS where seed B is silent (see also docs/decisions.md#wing-cell):
   robot of the other pair reaches too (so the market can move them across pairs) and that lie
   at least ``side_gap`` ft from the line between the two sides, taken as evenly spaced blocks
   of ``max_city_holes`` consecutive holes of one element, so that each block is one compact
-  city. Measured (``bench two-stage``, ch4-1, 20 cases per COA): holes spread evenly one by
-  one make cities of radius up to 2.4 ft that no schedule keeps alpha d_ee from; without the
-  side gap the two extended parts over the band (r_t,i's and r_b,i+1's) meet at the middle
-  spar and the start needs repair in nearly every case. Band and gap at fraction 0.25 (20
-  cases per COA, two-stage / no optimisation): 6 ft 98.0 / 96.8 %, 8 ft 97.9 / 96.3 %, 10 ft
-  97.7 / 95.9 %; gap 2.0 ft 97.0 / 94.8 %, 2.5 ft as 8 ft, 3.0 ft 97.8 / 96.4 %; 8 ft and
-  2.5 ft are closest to the thesis's pair of means. The default fraction is the one that
-  reproduces Table 3.2 best (100 cases per COA, seed 0; thesis two-stage 98.5 +- 0.92 %, min
-  93.1 %, no optimisation about 96 %): fraction 0: 97.93 +- 1.06 %, min 93.23 %, no
-  optimisation 97.32 %; 0.15: 97.85 / 92.90 / 96.62 %; 0.25: 97.85 +- 1.04 %, min 93.60 %,
-  96.36 %; 0.35: 97.43 / 93.10 / 95.33 %; 0.5: 96.75 / 90.84 / 94.22 %. At 0.25 the market
-  gains 1.5 points (thesis 2.5; 0.6 without relegation) with 1.28 sales and 21.6 cities per
-  case (thesis about 45; 0.66 and 13.5 without relegation).
+  city. Measured before issue 25 (``bench two-stage``, ch4-1, 20 cases per COA, old margin
+  test): holes spread evenly one by one make cities of radius up to 2.4 ft that no schedule
+  keeps alpha d_ee from; without the side gap the two extended parts over the band (r_t,i's
+  and r_b,i+1's) meet at the middle spar and the start needs repair in nearly every case. Band
+  and gap at fraction 0.25 (two-stage / no optimisation): 6 ft 98.0 / 96.8 %, 8 ft 97.9 /
+  96.3 %, 10 ft 97.7 / 95.9 %; gap 2.0 ft 97.0 / 94.8 %, 2.5 ft as 8 ft, 3.0 ft 97.8 / 96.4 %.
+  The fraction (100 cases per COA): 0: 97.93 +- 1.06 %, min 93.23 %, no optimisation
+  97.32 %; 0.15: 97.85 / 92.90 / 96.62 %; 0.25: 97.85 +- 1.04 %, min 93.60 %, 96.36 %; 0.35:
+  97.43 / 93.10 / 95.33 %; 0.5: 96.75 / 90.84 / 94.22 %; 0.25 is its default.
 - The nominal partitions are the fair partitions of the holes left after relegation, on the
   sides of the whole COA (so that relegating a block never moves a hole out of its side's
   reach); the extended partition of a hole is its nominal partition, or for a relegated hole
   the extended part over the band that holds it. Skipped holes in the band stay with the
   robot that skipped them (measured: giving them to the band's extended parts lowered the
   two-stage efficiency from 97.8 % to 97.6 % without relegation).
+
+With nothing relegated (``overlap_fraction=0``) both readings give the same plan.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.envs.wing import middle_spar as ms
 from assemblyzoo.envs.wing.cities import Cities, make_cities
+from assemblyzoo.envs.wing.middle_spar import BAND_SPLITS, pair_boundaries
 from assemblyzoo.envs.wing.types import FailureInstance, WingCell
+from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.scheduling.offset import OffsetSchedule, offset_schedule
 from assemblyzoo.planners.scheduling.partition import fair_partition
+from assemblyzoo.planners.scheduling.readings import CLEARANCES, MARGIN_TESTS, RELEGATIONS
 from assemblyzoo.planners.scheduling.timeline import REPAIR, WAIT, Timeline
 
 #: ft: relegated holes further apart than this (about two hole pitches) are in different cities
 RELEGATED_RUN_GAP = 0.25
 
 
+#: ``overlap_fraction`` when none is given, per relegation (module docstring)
+DEFAULT_FRACTION: dict[str, float] = {"middle-spar": 1.0, "spanwise-band": 0.25}
+
+
 @dataclass(frozen=True, slots=True)
 class PlanParams:
-    """Parameters of the two-stage scheduler where seed B leaves a choice."""
+    """Parameters of the two-stage scheduler where seed B leaves a choice.
+
+    ``relegation`` picks the overlap region whose holes are left to the leftover stage
+    (module docstring): ``"middle-spar"`` (seed B Fig. 3.8, §3.3.1's chordwise extended parts)
+    or ``"spanwise-band"`` (the band on the pair boundary, as before issue 25).
+    ``overlap_fraction`` None means ``DEFAULT_FRACTION[relegation]``; ``overlap_width`` and
+    ``side_gap`` apply to the spanwise band only. ``margin_test`` and ``clearance`` are the
+    readings of Alg. 1 the market optimiser uses (planners/scheduling/market.py).
+    """
 
     overlap_width: float = 8.0  # ft, w > alpha d_ee (§3.3.1)
     # share of the overlap region's relegation candidates relegated to the leftover stage
-    overlap_fraction: float = 0.25
+    overlap_fraction: float | None = None
     # ft: only overlap holes at least this far (in y) from the line between the sides are
     # relegated, so the two extended parts over a band keep alpha d_ee apart
     side_gap: float = 2.5
     max_city_holes: int = 16
     bin_width: float = 0.5  # ft, slice width of the side split (partition.side_split)
     axial_bin: float = 2.0  # ft, slice of the axial sweep finished element by element
+    relegation: str = "middle-spar"
+    margin_test: str = "buyer"  # market.MARGIN_TESTS
+    clearance: str = "alpha-d-ee"  # market.CLEARANCES
+    band_split: str = "equal-time"  # middle_spar.BAND_SPLITS
+    band_width: float = 4.0  # ft, the chordwise band w around the middle spar (§3.3.1)
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.overlap_fraction <= 1.0:
+        if self.relegation not in RELEGATIONS:
+            raise ValueError(f"relegation must be one of {RELEGATIONS}, got {self.relegation!r}")
+        if self.overlap_fraction is None:
+            object.__setattr__(self, "overlap_fraction", DEFAULT_FRACTION[self.relegation])
+        if not 0.0 <= self.fraction <= 1.0:
             raise ValueError(f"overlap_fraction must be in [0, 1], got {self.overlap_fraction}")
-        if self.overlap_width < 0 or self.side_gap < 0:
-            raise ValueError("overlap_width and side_gap must be >= 0 ft")
+        if self.overlap_width < 0 or self.side_gap < 0 or self.band_width < 0:
+            raise ValueError("overlap_width, side_gap and band_width must be >= 0 ft")
+        if self.band_split not in BAND_SPLITS:
+            raise ValueError(f"band_split must be one of {BAND_SPLITS}, got {self.band_split!r}")
+        if self.margin_test not in MARGIN_TESTS:
+            raise ValueError(f"margin_test must be one of {MARGIN_TESTS}, got "
+                             f"{self.margin_test!r}")
+        if self.clearance not in CLEARANCES:
+            raise ValueError(f"clearance must be one of {CLEARANCES}, got {self.clearance!r}")
+
+    @property
+    def fraction(self) -> float:
+        """``overlap_fraction`` as resolved (never None after construction)."""
+        assert self.overlap_fraction is not None
+        return float(self.overlap_fraction)
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,16 +154,6 @@ class NominalExecution:
     skipped_runs: tuple[tuple[int, NDArray[np.int64]], ...]  # (robot, holes skipped in a failure)
     repair_time: NDArray[np.float64]  # (R,) s
     end: float  # s, when the last robot leaves the nominal stage
-
-
-def pair_boundaries(cell: WingCell, labels: NDArray[np.int64]) -> NDArray[np.float64]:
-    """x (ft) of the boundary between consecutive robot pairs, averaged over both sides."""
-    out = []
-    for i in range(cell.n_pairs - 1):
-        cuts = [0.5 * (cell.x[labels == 2 * i + s].max() + cell.x[labels == 2 * i + 2 + s].min())
-                for s in (0, 1)]
-        out.append(float(np.mean(cuts)))
-    return np.array(out)
 
 
 def overlap_owners(cell: WingCell, whole: NDArray[np.int64], ability: NDArray[np.bool_],
@@ -155,12 +202,25 @@ def _side_distance(cell: WingCell, whole: NDArray[np.int64]) -> NDArray[np.float
     return out
 
 
-def nominal_plan(cell: WingCell, params: PlanParams | None = None) -> NominalPlan:
-    """Partitions, relegated overlap holes and the offset nominal schedule of ``cell``."""
-    params = params or PlanParams()
-    ability = cell.ability()
-    whole = fair_partition(cell.x, cell.y, cell.service_time, cell.n_pairs,
-                           params.bin_width, ability)
+def check_every_robot_has_holes(cell: WingCell, labels: NDArray[np.int64],
+                                ability: NDArray[np.bool_]) -> None:
+    """Every robot gets holes of the fair partitions ``labels`` (seed B §3.3.2: a partition
+    per robot; the pair boundaries and the offset schedule need them); else a
+    ``ScenarioError`` naming the pair and its robots."""
+    for pair in range(cell.n_pairs):
+        robots = cell.robots[2 * pair:2 * pair + 2]
+        empty = [r.name for k, r in enumerate(robots, 2 * pair) if not np.any(labels == k)]
+        if empty:
+            why = ("its robots reach no hole" if not ability[2 * pair:2 * pair + 2].any()
+                   else "the other pairs' partitions take every hole it reaches")
+            raise ScenarioError(f"robot pair {pair} ({robots[0].name}, {robots[1].name}): "
+                                f"{' and '.join(empty)} get no holes ({why}); move the bases "
+                                f"within reach of the holes, or drop the pair")
+
+
+def _spanwise_relegation(cell: WingCell, whole: NDArray[np.int64], ability: NDArray[np.bool_],
+                         params: PlanParams) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """(relegated, extended owner) of the spanwise band reading (module docstring)."""
     region = overlap_owners(cell, whole, ability, params.overlap_width)
     pair_of_robot = np.array([r.pair for r in cell.robots])
     relegated = np.zeros(cell.n_holes, dtype=bool)
@@ -170,23 +230,63 @@ def nominal_plan(cell: WingCell, params: PlanParams | None = None) -> NominalPla
         pair = own // 2
         other = pair + 1 if own % 2 else pair - 1  # the pair across the overlap region
         shared = ability[pair_of_robot == other][:, band].any(0)
-        relegated[_evenly_spaced_blocks(cell, band[shared], params.overlap_fraction,
+        relegated[_evenly_spaced_blocks(cell, band[shared], params.fraction,
                                         params.max_city_holes)] = True
+    return relegated, region
+
+
+def nominal_plan(cell: WingCell, params: PlanParams | None = None) -> NominalPlan:
+    """Partitions, relegated overlap holes and the offset nominal schedule of ``cell``."""
+    params = params or PlanParams()
+    ability = cell.ability()
+    spar = params.relegation == "middle-spar"
+    # partition.side_split's sides wherever they are in reach (every COA), else moved into it
+    sides = ms.sides_in_reach(cell, np.arange(cell.n_holes), ability, params.bin_width)
+    whole = fair_partition(cell.x, cell.y, cell.service_time, cell.n_pairs,
+                           params.bin_width, ability, bottom=sides)
+    check_every_robot_has_holes(cell, whole, ability)
+    if spar:
+        relegated = ms.middle_spar_relegation(cell, whole, ability, params.fraction,
+                                              _spar_blocks(params.max_city_holes))
+    else:
+        relegated, region = _spanwise_relegation(cell, whole, ability, params)
     keep = np.flatnonzero(~relegated)
-    # the sides of the whole COA: relegating blocks must not push a side out of its reach
-    labels = fair_partition(cell.x[keep], cell.y[keep], cell.service_time[keep], cell.n_pairs,
-                            params.bin_width, ability[:, keep], bottom=whole[keep] % 2 == 0)
+    spar = spar and bool(relegated.any())
+    labels = _nominal_labels(cell, keep, whole, ability, params, spar)
     off = offset_schedule(cell.x[keep], cell.y[keep], cell.service_time[keep], labels,
                           cell.n_pairs, cell.alpha, cell.d_ee,
                           element=cell.element[keep], axial_bin=params.axial_bin)
     sequences = tuple(keep[s] for s in off.sequences)
     offset = OffsetSchedule(sequences, off.phi, off.l_t, off.l_t_star, off.t_t, off.t_t_star,
                             off.min_separation)
+    start_x = np.array([cell.x[s[0]] for s in sequences])
     extended = np.empty(cell.n_holes, dtype=np.int64)
     extended[keep] = labels
-    extended[relegated] = region[relegated]
-    start_x = np.array([cell.x[s[0]] for s in sequences])
+    if spar:
+        owners, cuts = ms.plan_band_owners(cell, whole, ability, relegated, start_x)
+        extended[relegated] = owners[relegated]
+        start_x[1::2] = cuts  # the leftover offset x_s,i of the failure-free band
+    elif relegated.any():
+        extended[relegated] = region[relegated]
     return NominalPlan(cell, params, relegated, extended, offset, start_x)
+
+
+def _spar_blocks(block: int) -> ms.Pick:
+    """``_evenly_spaced_blocks`` of ``block`` holes, as ``middle_spar_relegation`` picks."""
+    return lambda cell, holes, fraction: _evenly_spaced_blocks(cell, holes, fraction, block)
+
+
+def _nominal_labels(cell: WingCell, keep: NDArray[np.int64], whole: NDArray[np.int64],
+                    ability: NDArray[np.bool_], params: PlanParams, spar: bool
+                    ) -> NDArray[np.int64]:
+    """Fair partitions of the holes ``keep`` (module docstring): on the sides of the whole
+    COA, or with the middle spar relegated (``spar``) on their own sides in reach, the axial
+    cuts rebalanced (envs/wing/middle_spar.py)."""
+    sides = ms.sides_in_reach(cell, keep, ability, params.bin_width) if spar \
+        else whole[keep] % 2 == 0
+    labels = fair_partition(cell.x[keep], cell.y[keep], cell.service_time[keep], cell.n_pairs,
+                            params.bin_width, ability[:, keep], bottom=sides)
+    return ms.rebalance_cuts(cell, keep, labels, ability) if spar else labels
 
 
 def execute_nominal(plan: NominalPlan, failures: FailureInstance) -> NominalExecution:
@@ -236,18 +336,32 @@ def _merge(cell: WingCell, holes: NDArray[np.int64], start: NDArray[np.float64],
     return Timeline(s[o], e[o], x[o], y[o], np.zeros(n + k), kind[o], task[o])
 
 
-def leftover_cities(plan: NominalPlan, skipped_runs: tuple[tuple[int, NDArray[np.int64]], ...]
-                    ) -> Cities:
-    """Cities of one case, each owned by the robot whose extended partition holds it (§3.3.1):
-    the runs skipped in each failure, cut where the extended partition changes, and the
-    relegated overlap holes, grouped by extended partition and structural element (§3.3)."""
-    cell = plan.cell
+def _skipped_runs(plan: NominalPlan, skipped_runs: tuple[tuple[int, NDArray[np.int64]], ...]
+                  ) -> list[tuple[int, NDArray[np.int64]]]:
+    """The runs skipped in each failure, cut where the extended partition changes."""
     labels = plan.extended_labels
     runs = []
     for _, run in skipped_runs:
         run = np.asarray(run, np.int64)
         cuts = np.flatnonzero(labels[run][1:] != labels[run][:-1]) + 1
         runs += [(int(labels[p[0]]), p) for p in np.split(run, cuts) if len(p)]
+    return runs
+
+
+def leftover_cities(plan: NominalPlan, skipped_runs: tuple[tuple[int, NDArray[np.int64]], ...]
+                    ) -> Cities:
+    """Cities of one case, each owned by the robot whose extended partition holds it (§3.3.1):
+    the runs skipped in each failure, cut where the extended partition changes and split per
+    rib or spar (§6.2.1, ``make_cities``), and the relegated overlap holes.
+
+    Middle spar (``relegation="middle-spar"``): the relegated holes as spar-bay blocks, and
+    the band of the case (those and the skipped cities near the spar) given to the robots as
+    their extended parts (``Cities.extended``; envs/wing/middle_spar.py). Spanwise band: the
+    relegated holes grouped by extended partition and structural element."""
+    runs = _skipped_runs(plan, skipped_runs)
+    if plan.params.relegation == "middle-spar" and plan.relegated.any():
+        return _with_band(plan, runs)
+    cell, labels = plan.cell, plan.extended_labels
     rel = np.flatnonzero(plan.relegated)
     for r in range(cell.n_robots):
         mine = rel[labels[rel] == r]
@@ -255,3 +369,21 @@ def leftover_cities(plan: NominalPlan, skipped_runs: tuple[tuple[int, NDArray[np
         gaps = np.hypot(np.diff(cell.x[mine]), np.diff(cell.y[mine])) > RELEGATED_RUN_GAP
         runs += [(r, p) for p in np.split(mine, np.flatnonzero(gaps) + 1) if len(p)]
     return make_cities(cell, runs, plan.params.max_city_holes)
+
+
+def _with_band(plan: NominalPlan, runs: list[tuple[int, NDArray[np.int64]]]) -> Cities:
+    """``leftover_cities`` of the middle-spar reading (its docstring)."""
+    cell, params = plan.cell, plan.params
+    blocks = ms.band_blocks(cell, plan.relegated, params.max_city_holes)
+    band_runs = [(int(plan.extended_labels[b[0]]), b) for b in blocks]
+    cities = make_cities(cell, runs + band_runs, params.max_city_holes,
+                         extended=[False] * len(runs) + [True] * len(band_runs))
+    assert cities.extended is not None
+    able = cities.ability(cell)
+    band = ms.in_band(cell, plan.relegated, cities, cities.extended, able, params.band_width)
+    plan_pair = np.array([plan.extended_labels[h[0]] // 2 for h in cities.holes], np.int64)
+    got = ms.band_owners(cell, plan_pair, cities, band, able, params.band_split)
+    owner = cities.owner.copy()
+    if got is not None:  # else no cut in reach: the plan's extended partitions
+        owner[got[0]] = got[1]
+    return dataclasses.replace(cities, owner=owner, extended=band)

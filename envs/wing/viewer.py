@@ -1,14 +1,14 @@
 """Pictures and replays of the wing cell (seed B Figs. 3.8, 3.10) from exported schedules.
 
 An exported schedule (docs/formats.md#schedule-file) gives each robot an ordered ``timeline`` of
-intervals (task | wait | tool_change | repair) with the end-effector centre (x, y) in full-scale ft,
-or null x / y when the robot is pulled out. At time t each arm is driven by IK to its current
-interval's (x, y) with the drill normal to the skin; a pulled-out or finished robot parks.
+intervals (task | wait | tool_change | repair | idle) with the end-effector centre (x, y) in
+full-scale ft, or null x / y when the robot is pulled out. At time t each arm is driven by IK to
+its current interval's (x, y) with the drill normal to the skin; a pulled-out or finished robot
+parks. The scene is the schedule's own cell (``scene_for_schedule``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,28 +16,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.rendering import make_renderer, mujoco, render_rgb
-from assemblyzoo.envs.wing import geometry as wg
 from assemblyzoo.envs.wing.scene import (
     HOLE_SITE_GROUP,
     WingScene,
     arm_targets_qpos,
     build_wing_scene,
 )
-from assemblyzoo.envs.wing.types import Robot
 from assemblyzoo.errors import ScenarioError
 
 
-def scene_for_schedule(schedule: Mapping[str, Any], coa: int = 1) -> WingScene:
-    """The wing scene with the robot bases of ``schedule["cell"]["robots"]`` (ft)."""
-    try:
-        robots = tuple(Robot(str(r["name"]), (float(r["base"][0]), float(r["base"][1])),
-                             float(r["reach"]), str(r["side"]), i // 2)
-                       for i, r in enumerate(schedule["cell"]["robots"]))
-    except (KeyError, TypeError, IndexError, ValueError) as err:
-        raise ScenarioError(f"cell.robots: each robot needs name, base [x, y], reach and "
-                            f"side ({err})") from err
-    cell = dataclasses.replace(wg.wing_cell(coa), robots=robots)
-    return build_wing_scene(cell=cell)
+def scene_for_schedule(schedule: Mapping[str, Any]) -> WingScene:
+    """The wing scene of ``schedule``'s own cell (``export.schedule_cell``, docs/formats.md#
+    schedule-file): its robot bases and, from format 3, its holes and elements, so a custom or
+    generated wing is replayed in its own fixture and a COA-3 mock wing in COA 3's. Raises
+    ``ScenarioError`` naming what the file lacks for a scene."""
+    from assemblyzoo.envs.wing.export import schedule_cell
+
+    return build_wing_scene(cell=schedule_cell(dict(schedule)))
 
 
 def schedule_end(schedule: Mapping[str, Any]) -> float:
@@ -95,14 +90,16 @@ def render(scene: WingScene | None = None, schedule: Mapping[str, Any] | None = 
 
 
 def render_video(schedule: Mapping[str, Any], path: str, n_frames: int = 120, fps: int = 24,
-                 camera: str = "overview", width: int = 640, height: int = 480) -> int:
-    """Replay ``schedule`` to a video file at ``path`` (imageio); returns the frame count."""
+                 camera: str = "overview", width: int = 640, height: int = 480,
+                 scene: WingScene | None = None) -> int:
+    """Replay ``schedule`` to a video file at ``path`` (imageio) in ``scene`` (default: the
+    schedule's own, ``scene_for_schedule``); returns the frame count."""
     try:
         import imageio.v2 as imageio
     except ImportError as err:  # optional: only videos need it
         raise ScenarioError("--video needs imageio and imageio-ffmpeg: "
                             "pip install imageio imageio-ffmpeg") from err
-    scene = scene_for_schedule(schedule)
+    scene = scene_for_schedule(schedule) if scene is None else scene
     model = scene.model
     data = mujoco.MjData(model)
     renderer = make_renderer(model, width, height)

@@ -11,21 +11,21 @@ blocked only by robots parked at the same instant pulls out for its wait, which 
 deadlock. Failures are handled as in the two-stage method (§3.2.3): finish the hole in
 progress, leave for the repair, skip the work that would have been done meanwhile.
 
-Why COA 2 is this greedy's best COA, not its worst (seed B footnote 3). The greedy's loss is
-its wait gaps, and they come from nearest-neighbour tours that jump into a neighbour's area,
-which depends on the holes around each robot's start and the partition boundaries. The fair
-partitions of the mock wing put the pair boundary at x = 12 ft (root ribs have more holes),
-so rib07, the rib COA 2 misses (envs/wing/geometry.py ``COA_MISSING``), lies on the boundary,
-not next to it. In COA 1 it is the rib both pairs drill and the one r_b,2's tour starts on;
-from there nearest neighbour leaps from x = 12 to 20 ft, into r_t,2's offset start, and waits.
-Measured on failure-free greedy schedules without relegation (efficiency; waits of r_b,1,
-r_t,1, r_b,2, r_t,2): COA 1 92.2 % (0, 100, 1220, 206 s); without rib07, i.e. COA 2, 95.2 %
-(152, 699, 293, 1 s). Footnote 3's mechanism, a missing rib that sends the robots toward each
-other, appears when the missing rib is inside a pair's region: without rib05 (x = 8 ft)
-88.7 %, without rib03 (x = 4 ft, where r_t,1 starts) 90.1 %, but without rib14 (x = 26 ft)
-99.1 %; with ch4-1 failures (20 cases each) 91.4 % for COA 1, 93.7 % without rib07, 88.3 % /
-88.1 % without rib05 / rib03. So the order of our COAs for the greedy follows from which rib
-each COA misses, not from this scheduler, and nothing here is tuned to it.
+Which missing rib hurts this greedy (seed B footnote 3: COA 2's missing rib causes "the robots
+to move toward each other, leading to long wait times"). The greedy's loss is its wait gaps,
+and they come from nearest-neighbour tours that jump into a neighbour's area, which depends on
+the holes around each robot's start and the partition boundaries. The fair partitions of the
+mock wing put the pair boundary at x = 12 ft (root ribs have more holes), so rib07 lies on the
+boundary: in COA 1 it is the rib both pairs drill and the one r_b,2's tour starts on; from
+there nearest neighbour leaps from x = 12 to 20 ft, into r_t,2's offset start, and waits, and
+without it the greedy does better. Footnote 3's mechanism appears when the missing rib is
+inside a pair's region. Measured before issue 25 on failure-free greedy schedules without
+relegation (efficiency; waits of r_b,1, r_t,1, r_b,2, r_t,2): COA 1 92.2 % (0, 100, 1220,
+206 s); without rib07 95.2 % (152, 699, 293, 1 s); without rib05 (x = 8 ft) 88.7 %, without
+rib03 (x = 4 ft, where r_t,1 starts) 90.1 %, without rib14 (x = 26 ft) 99.1 %. So COA 2 misses
+rib05 (envs/wing/geometry.py ``COA_MISSING``, with the measurements on today's plan); the
+order of the COAs for the greedy follows from which rib each COA misses, not from this
+scheduler, and nothing here is tuned to it.
 """
 
 from __future__ import annotations

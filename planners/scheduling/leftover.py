@@ -41,7 +41,17 @@ DECISIONS where the text leaves a choice:
   over is re-placed by Alg. 1's placement rule (§3.3.2, lines 18-21: the placement of maximum
   minimum separation over every able robot), and what is still in conflict is counted in
   ``unsafe`` (execution-time wait gaps keep separation then). Measured: 0 unsafe cities in 500
-  cases at the default relegation, 0.006 per case without relegation.
+  cases at the spanwise band's relegation, 0.006 per case without relegation.
+- The middle spar (issue 25; envs/wing/middle_spar.py): the cities give each robot's extended
+  part (``first``, ``Cities.extended``: its share of the chordwise band, cut for condition
+  (iii)), serviced first in axial order; the gray part follows as above, and x_s,i is searched
+  over the top robot's gray cities. Measured (500 cases, defaults): the §3.3.1 sequencing keeps
+  alpha d_ee as written in 85 % of the cases (60 % on the spanwise band).
+- Where the repair's last resort still leaves cities in conflict and the §3.3.1 order leaves
+  fewer (``kept_order``), that order is kept: in COA 3 case 69 of ``bench two-stage`` the
+  repair left 4 cities in conflict and a leftover stage of 3755 s, the §3.3.1 order 2 cities and
+  3101 s (both after the execution-time wait gaps); the bench's two-stage minimum went from
+  90.73 % to 94.78 %, its mean from 98.39 % to 98.40 %.
 """
 
 from __future__ import annotations
@@ -75,6 +85,7 @@ class LeftoverStats:
     inserted: int = 0  # repair: cities a robot took ahead of its order
     reassigned: int = 0  # repair: moves of a city to another robot
     unsafe: int = 0  # repair: cities still closer than alpha d_ee to another robot's
+    kept_order: int = 0  # 1 when the §3.3.1 order left fewer such cities than the repair
     extended_time: tuple[float, ...] = ()  # s, per robot, its extended part
 
 
@@ -91,36 +102,54 @@ def axial_sequences(x: NDArray[np.float64], y: NDArray[np.float64], owner: NDArr
 
 
 def extended_part_sequences(x: NDArray[np.float64], y: NDArray[np.float64],
-                            owner: NDArray[np.int64], offsets: NDArray[np.float64]
-                            ) -> list[list[int]]:
-    """Per robot, its extended part then its gray part, each in axial order (see module)."""
+                            owner: NDArray[np.int64], offsets: NDArray[np.float64],
+                            first: NDArray[np.bool_] | None = None) -> list[list[int]]:
+    """Per robot, its extended part then its gray part, each in axial order (see module).
+
+    ``first`` marks the cities of each robot's extended part when the cities say so (the
+    middle spar, envs/wing/two_stage.py): those come first, in axial order, then the rest as
+    without it (a bottom robot from the start, a top robot from x_s,i round to the start)."""
     start = np.repeat(np.asarray(offsets, float), 2)
     start[0::2] = -math.inf  # a bottom robot sweeps its whole partition from the start
-    return axial_sequences(x, y, owner, start)
+    if first is None:
+        return axial_sequences(x, y, owner, start)
+    head = axial_sequences(x, y, np.where(first, owner, -1), np.full(len(start), -math.inf))
+    tail = axial_sequences(x, y, np.where(first, -1, owner), start)
+    return [h + t for h, t in zip(head, tail, strict=True)]
+
+
+def _extended(x: NDArray[np.float64], owner: NDArray[np.int64], offsets: NDArray[np.float64],
+              first: NDArray[np.bool_] | None, robot: int) -> NDArray[np.bool_]:
+    """The cities of ``robot``'s extended part: ``first`` where given, else those before
+    x_s,i (a bottom robot) or from x_s,i on (a top robot)."""
+    if first is not None:
+        return (owner == robot) & first
+    xs = offsets[robot // 2]
+    side = x < xs - 1e-9 if robot % 2 == 0 else x >= xs - 1e-9
+    return (owner == robot) & side
 
 
 def extended_times(service_time: NDArray[np.float64], x: NDArray[np.float64],
-                   owner: NDArray[np.int64], offsets: NDArray[np.float64]
-                   ) -> NDArray[np.float64]:
-    """(2m,) s: t_b,i for robot 2i (cities x < x_s,i), t*_t,i for robot 2i + 1 (x >= x_s,i)."""
-    out = np.zeros(2 * len(offsets))
-    for i, xs in enumerate(offsets):
-        out[2 * i] = service_time[(owner == 2 * i) & (x < xs - 1e-9)].sum()
-        out[2 * i + 1] = service_time[(owner == 2 * i + 1) & (x >= xs - 1e-9)].sum()
-    return out
+                   owner: NDArray[np.int64], offsets: NDArray[np.float64],
+                   first: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
+    """(2m,) s: t_b,i for robot 2i (cities x < x_s,i), t*_t,i for robot 2i + 1 (x >= x_s,i);
+    with ``first``, the time of each robot's ``first`` cities."""
+    return np.array([service_time[_extended(x, owner, offsets, first, r)].sum()
+                     for r in range(2 * len(offsets))])
 
 
 def offset_conditions(service_time: NDArray[np.float64], x: NDArray[np.float64],
                       owner: NDArray[np.int64], offsets: NDArray[np.float64],
-                      threshold: float) -> NDArray[np.bool_]:
+                      threshold: float, first: NDArray[np.bool_] | None = None
+                      ) -> NDArray[np.bool_]:
     """(m, 3) bool: conditions (ii), (iii), (iv) of §3.3.1 per pair (see module); (iv) of the
     last pair is True."""
     m = len(offsets)
-    t = extended_times(service_time, x, owner, offsets)
+    t = extended_times(service_time, x, owner, offsets, first)
     out = np.ones((m, 3), dtype=bool)
     for i, xs in enumerate(offsets):
         xb = x[owner == 2 * i]
-        xt = x[(owner == 2 * i + 1) & (x >= xs - 1e-9)]
+        xt = x[_extended(x, owner, offsets, first, 2 * i + 1)]
         l_t = xs - xb.min() if len(xb) else math.inf
         l_star = xt.max() - xs if len(xt) else 0.0
         out[i, 0] = l_t > threshold and l_star > threshold
@@ -141,24 +170,27 @@ def _separation(arrays: list[tuple[NDArray[np.float64], ...]], robots: list[int]
 
 
 def choose_offsets(m: CitySchedule, owner: NDArray[np.int64], start_x: NDArray[np.float64],
-                   threshold: float) -> tuple[NDArray[np.float64], float]:
+                   threshold: float, first: NDArray[np.bool_] | None = None
+                   ) -> tuple[NDArray[np.float64], float]:
     """The leftover offsets x_s,i (ft) and the minimum separation (ft) of the back-to-back
     §3.3.1 sequences they give (see module docstring)."""
     n_pairs = len(start_x) // 2
     offsets = np.array([start_x[2 * i + 1] for i in range(n_pairs)], dtype=float)
-    seqs = extended_part_sequences(m.x, m.y, owner, offsets)
+    seqs = extended_part_sequences(m.x, m.y, owner, offsets, first)
     arrays = [sequence_arrays(m, s, float(m.t0[k])) for k, s in enumerate(seqs)]
+    gray = np.ones(len(owner), bool) if first is None else ~first
     for _ in range(N_SEARCH_PASSES):
         for i in range(n_pairs):
             top = 2 * i + 1
             best: tuple[tuple[float, ...], float, tuple[NDArray[np.float64], ...]] | None = None
-            for xs in np.unique(np.r_[m.x[owner == top], start_x[top]]):
+            for xs in np.unique(np.r_[m.x[(owner == top) & gray], start_x[top]]):
                 trial = offsets.copy()
                 trial[i] = xs
-                seq = axial_sequences(m.x, m.y, np.where(owner == top, 0, -1), trial[i:i + 1])
-                arrays[top] = sequence_arrays(m, seq[0], float(m.t0[top]))
-                ok = offset_conditions(m.service_time, m.x, owner, trial, threshold)
-                t = extended_times(m.service_time, m.x, owner, trial)
+                seq = extended_part_sequences(m.x, m.y, np.where(owner == top, 1, -1),
+                                              trial[i:i + 1], first)[1]
+                arrays[top] = sequence_arrays(m, seq, float(m.t0[top]))
+                ok = offset_conditions(m.service_time, m.x, owner, trial, threshold, first)
+                t = extended_times(m.service_time, m.x, owner, trial, first)
                 met = int(ok[i].sum()) + (int(ok[i - 1, 2]) if i else 0)
                 sep = _separation(arrays, [top])
                 key = (float(sep >= threshold - 1e-9), float(met), sep,
@@ -173,12 +205,14 @@ def choose_offsets(m: CitySchedule, owner: NDArray[np.int64], start_x: NDArray[n
 
 def initial_leftover_schedule(m: CitySchedule, ability: NDArray[np.bool_],
                               owner: NDArray[np.int64], start_x: NDArray[np.float64],
-                              threshold: float) -> tuple[list[list[int]], LeftoverStats]:
+                              threshold: float, first: NDArray[np.bool_] | None = None
+                              ) -> tuple[list[list[int]], LeftoverStats]:
     """Seed B §3.3.1: per robot, its cities in service order (see module docstring).
 
     ``start_x[2i + 1]`` (ft) is the nominal offset location of pair i, a candidate for x_s,i;
     ``start_x[2i]`` is not used (r_b,i starts at the start of its extended partition). With an
     odd number of robots the cities are sequenced by ``axial_sequences`` and repaired.
+    ``first`` (``Cities.extended``) marks each robot's extended part where the cities give it.
     """
     n_robots = len(start_x)
     stats = LeftoverStats()
@@ -187,18 +221,24 @@ def initial_leftover_schedule(m: CitySchedule, ability: NDArray[np.bool_],
     if n_robots % 2:
         seqs = axial_sequences(m.x, m.y, owner, start_x)
     else:
-        offsets, sep = choose_offsets(m, owner, start_x, threshold)
-        seqs = extended_part_sequences(m.x, m.y, owner, offsets)
-        ok = offset_conditions(m.service_time, m.x, owner, offsets, threshold)
+        offsets, sep = choose_offsets(m, owner, start_x, threshold, first)
+        seqs = extended_part_sequences(m.x, m.y, owner, offsets, first)
+        ok = offset_conditions(m.service_time, m.x, owner, offsets, threshold, first)
         stats.offsets = tuple(float(v) for v in offsets)
         stats.conditions = (int(ok[:, 0].sum()), int(ok[:, 1].sum()), int(ok[:-1, 2].sum()))
         stats.min_separation = sep
         stats.extended_time = tuple(float(v) for v in
-                                    extended_times(m.service_time, m.x, owner, offsets))
+                                    extended_times(m.service_time, m.x, owner, offsets, first))
         if sep >= threshold - 1e-9:
             return seqs, stats
     stats.fallback = 1
-    return _repair(m, ability, seqs, threshold, stats), stats
+    repaired = _repair(m, ability, seqs, threshold, stats)
+    if stats.unsafe:  # the repair's last resort left conflicts: keep the fewer (module)
+        left = len(conflicting_cities(m, seqs, threshold))
+        if left < stats.unsafe:
+            stats.unsafe, stats.kept_order = left, 1
+            return seqs, stats
+    return repaired, stats
 
 
 def conflicting_cities(m: CitySchedule, seqs: list[list[int]], threshold: float) -> list[int]:

@@ -2,10 +2,29 @@
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from typing import Any
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it stops the pool and exits 130
+    with one line); a worker that took it too would print a traceback of its own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now: queued tasks cancelled, running ones killed (``shutdown`` alone
+    would wait for them)."""
+    workers = list((getattr(pool, "_processes", None) or {}).values())  # pid -> Process
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in workers:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in workers:
+        proc.join(timeout=5)
 
 
 class LocalBackend:
@@ -30,7 +49,9 @@ class LocalBackend:
             for i, item in enumerate(items):
                 yield i, fn(item)
             return
-        with ProcessPoolExecutor(self.workers, mp_context=get_context("fork")) as pool:
+        pool = ProcessPoolExecutor(self.workers, mp_context=get_context("fork"),
+                                   initializer=_ignore_sigint)
+        try:
             pending: dict[Future[Any], int] = {}
             nxt = 0
             while nxt < len(items) or pending:
@@ -40,6 +61,10 @@ class LocalBackend:
                 done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                 for fut in sorted(done, key=pending.__getitem__):
                     yield pending.pop(fut), fut.result()
+        except BaseException:
+            _stop(pool)  # Ctrl-C, a failed task, a consumer that stopped: no task finishes late
+            raise
+        pool.shutdown()
 
     def close(self) -> None:
         """Nothing outlives ``imap_unordered``'s pool."""

@@ -11,6 +11,14 @@ and the learned policy; on the first ``optimum_cases`` cases also the CP-SAT opt
 case (``leftover_oracle``) when it is available. ``closed_gap_vs_vbs`` is
 (method - SBS) / (VBS - SBS) on mean efficiency; times are per case, on one core.
 
+Every mean is over one set of cases, and methods are compared only on the same cases (issue
+26): ``methods`` and ``closed_gap_vs_vbs`` cover every held-out case and the methods run on
+all of them; the optimum, run on the first ``optimum_cases`` only, is reported in the
+``optimum`` block beside every other method on those same cases (``optimum.methods``,
+``optimum.closed_gap_vs_vbs``, ``optimum.method_efficiency_mean``), never beside means over
+all of them. ``sbs`` is the SBS record (``policies/single_best.py``): the id and the training
+cases it was chosen on, as ``train per-decision`` and ``evaluate --policy sbs`` compute it.
+
 Every phase runs on a ``training.backends`` backend: the SBS efficiencies and each DAgger
 iteration's labels (``training/per_decision_train.py``, the same policy whatever the workers),
 the learning curve, the MaskablePPO trainings (one task per profile, torch on one thread) and
@@ -29,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from assemblyzoo.policies.single_best import SingleBest
 from assemblyzoo.progress import progress_bar
 
 
@@ -70,6 +79,7 @@ class _Trained:
     """One profile after its training phase (SBS, DAgger policy, curve)."""
 
     sbs: int
+    sbs_record: dict[str, Any]
     policy_doc: dict[str, Any]
     summary: dict[str, Any]
     curve: list[dict[str, float]] = field(default_factory=list)
@@ -244,7 +254,7 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
         policy, summary = train_per_decision(job, backend, progress=bar.update,
                                              on_iteration=score)
     summary["seconds"] -= curve_s[0]
-    return _Trained(summary["sbs_heuristic"], policy.to_dict(), summary, curve)
+    return _Trained(summary["sbs_heuristic"], summary["sbs"], policy.to_dict(), summary, curve)
 
 
 def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress: bool = False
@@ -292,27 +302,42 @@ def run_benchmark(args: PerDecisionArgs, progress: bool = False, backend: Any = 
 
 METHODS: tuple[str, ...] = ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl",
                             "learned_rl_warm_start", "optimum")
+#: the methods run on a subset of the held-out cases only (reported on that subset)
+SUBSET_METHODS: tuple[str, ...] = ("optimum",)
+
+
+def _on_cases(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, Any]:
+    """Every method of ``methods`` that ran on all of ``rows``: its summary over those cases
+    and its closed gap (method - SBS) / (VBS - SBS) on them (one set of cases, issue 26)."""
+    summaries = {k: _summary([r["eff"][k] for r in rows],
+                             [r["ms"][k] for r in rows if k in r["ms"]])
+                 for k in methods if rows and all(k in r["eff"] for r in rows)}
+    mean = {k: float(v["efficiency_mean"] or 0.0) for k, v in summaries.items()}
+    spread = mean["vbs"] - mean["sbs"]
+    return {"methods": summaries,
+            "closed_gap_vs_vbs": {k: (v - mean["sbs"]) / spread if spread > 0 else None
+                                  for k, v in mean.items()}}
 
 
 def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
             ) -> dict[str, Any]:
-    eff = {k: [r["eff"][k] for r in rows if k in r["eff"]] for k in METHODS}
-    ms = {k: [r["ms"][k] for r in rows if k in r["ms"]] for k in METHODS}
-    oracle = [r["optimum"] for r in rows if "optimum" in r]
-    methods: dict[str, Any] = {k: _summary(v, ms[k]) for k, v in eff.items() if v}
+    everywhere = [k for k in METHODS if k not in SUBSET_METHODS]
+    held = _on_cases(rows, everywhere)
+    methods: dict[str, Any] = held["methods"]
     methods.setdefault("learned_rl", None)  # None: --rl-steps 0
-    mean = {k: v["efficiency_mean"] for k, v in methods.items() if v}
-    spread = mean["vbs"] - mean["sbs"]
+    oracle = [r["optimum"] for r in rows if "optimum" in r]
+    same = [r for r in rows if "optimum" in r]
     rl = trained.rl["summary"] if trained.rl is not None else None
+    eff = {k: [r["eff"][k] for r in rows if k in r["eff"]] for k in METHODS}
     return {
         "benchmark": "per-decision", "config": asdict(args), "sbs_heuristic": trained.sbs,
+        "sbs": trained.sbs_record, "cases": len(rows),
         "methods": methods,
-        "closed_gap_vs_vbs": {k: (v - mean["sbs"]) / spread if spread > 0 else None
-                              for k, v in mean.items()},
-        "optimum": _optimum_summary(oracle, rows) if oracle else None,
+        "closed_gap_vs_vbs": held["closed_gap_vs_vbs"],
+        "optimum": _optimum_summary(oracle, same) if oracle else None,
         "training": {"seconds": trained.summary["seconds"], "rows": trained.summary["rows"],
                      "rows_per_iteration": trained.summary["rows_per_iteration"],
-                     "cases": args.train_cases, "rl": rl},
+                     "cases": args.train_cases, "first_case": args.cases, "rl": rl},
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
         "learning_curve": trained.curve,
         "efficiency_per_case": {k: [float(x) for x in v] for k, v in eff.items() if v},
@@ -340,14 +365,15 @@ def _optimum(case: Any, limit: float, results: dict[str, Any], all32: list[float
             "result": opt}
 
 
-def _optimum_summary(oracle: list[dict[str, Any]], rows: list[dict[str, Any]]
+def _optimum_summary(oracle: list[dict[str, Any]], same: list[dict[str, Any]]
                      ) -> dict[str, Any]:
-    """The optimum's cases: proven share, gaps to its bound, and every method's mean
-    efficiency on those same cases (``method_efficiency_mean``: the optimum's own row is a
-    mean over them only, so compare it with these, not with the means over every case)."""
+    """The optimum's cases (``same``: their rows): proven share, gaps to its bound, and every
+    method on those same cases: ``methods`` (summaries), ``closed_gap_vs_vbs`` and
+    ``method_efficiency_mean`` (the optimum's own row is a mean over them only, so it is
+    compared with these, never with the means over every case)."""
     keys = oracle[0]["gaps"].keys()
-    same = [r for r in rows if "optimum" in r]
-    return {"cases": len(oracle),
+    return {"cases": len(oracle), "case_indices": [int(r["case"]) for r in same],
+            **_on_cases(same, METHODS),
             "proven_fraction": float(np.mean([r["proven"] for r in oracle])),
             "gap_mean": float(np.mean([r["gaps"]["optimum"] for r in oracle])),
             "method_gap_mean": {k: float(np.mean([r["gaps"][k] for r in oracle])) for k in keys},
@@ -355,26 +381,41 @@ def _optimum_summary(oracle: list[dict[str, Any]], rows: list[dict[str, Any]]
                                        for k in same[0]["eff"]}}
 
 
-def format_table(result: dict[str, Any]) -> str:
-    c = result["config"]
-    lines = [f"Per-decision selection, {c['profile']}: {c['cases']} held-out cases (seed "
-             f"{c['seed']}), trained on {c['train_cases']}; SBS = id {result['sbs_heuristic']}",
-             f"{'method':<22}{'eff. mean %':>12}{'std':>7}{'ms/case':>10}{'closed gap':>12}"]
-    for k, m in result["methods"].items():
+def _rows(methods: dict[str, Any], gaps: dict[str, Any]) -> list[str]:
+    """One table line per method: mean and std %, median ms per case, closed gap."""
+    lines = [f"{'method':<22}{'eff. mean %':>12}{'std':>7}{'ms/case':>10}{'closed gap':>12}"]
+    for k, m in methods.items():
         if m is None:
             lines.append(f"{k:<22}{'(not trained)':>12}")
             continue
-        gap = result["closed_gap_vs_vbs"].get(k)
+        gap = gaps.get(k)
         lines.append(f"{k:<22}{100 * m['efficiency_mean']:>12.1f}{100 * m['efficiency_std']:>7.1f}"
                      + (f"{m['ms_per_case_median']:>10.1f}" if m["ms_per_case_median"]
                         is not None else f"{'–':>10}")
                      + (f"{100 * gap:>11.0f}%" if gap is not None else ""))
+    return lines
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The bench's tables: every method on every held-out case, then, with the optimum, every
+    method on the optimum's cases (each table's means and gaps over its own cases)."""
+    c = result["config"]
+    sbs = result.get("sbs")
+    why = (f"; {SingleBest.from_dict(sbs).describe()}" if sbs
+           else f"; SBS = id {result['sbs_heuristic']}")
+    lines = [f"Per-decision selection, {c['profile']}: {c['cases']} held-out cases (seed "
+             f"{c['seed']}), trained on {c['train_cases']}{why}",
+             f"on all {c['cases']} held-out cases:",
+             *_rows(result["methods"], result["closed_gap_vs_vbs"])]
     tr = result["training"]
     lines.append(f"training: {tr['seconds']:.1f} s, {tr['rows']} rows "
                  f"{tr['rows_per_iteration']}")
-    if result["optimum"]:
-        o = result["optimum"]
-        lines.append(f"optimum on {o['cases']} cases: proven {100 * o['proven_fraction']:.0f} %, "
-                     f"its gap to the bound {100 * o['gap_mean']:.2f} %; methods' gaps: "
-                     + ", ".join(f"{k} {100 * v:.1f} %" for k, v in o["method_gap_mean"].items()))
+    o = result["optimum"]
+    if o:
+        lines += [f"on the {o['cases']} optimum cases (held-out cases 0..{o['cases'] - 1}; "
+                  f"means and closed gaps over those cases only):",
+                  *_rows(o["methods"], o["closed_gap_vs_vbs"]),
+                  f"optimum: proven {100 * o['proven_fraction']:.0f} %, its gap to the bound "
+                  f"{100 * o['gap_mean']:.2f} %; methods' gaps: "
+                  + ", ".join(f"{k} {100 * v:.1f} %" for k, v in o["method_gap_mean"].items())]
     return "\n".join(lines)

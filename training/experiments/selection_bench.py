@@ -78,6 +78,7 @@ def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
         make_selector,
         train_test_split_indices,
     )
+    from assemblyzoo.policies.single_best import SingleBest
     from assemblyzoo.policies.sparse_regression import choose_lambda, sparsity_sweep
 
     train, test = train_test_split_indices(x.shape[0], random_state=seed)
@@ -130,6 +131,9 @@ def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
                                      "axis_relative")},
         "sparsity_relative": [r.to_dict() for r in sweep_rel],
         "sbs_heuristic": int(fitted["sbs"].heuristic_),  # type: ignore[attr-defined]
+        # the record of the one SBS rule (docs/formats.md#single-best-heuristic): the training
+        # split's cases are drawn by the split seed, so no first case or dataset seed
+        "sbs": SingleBest.of(y[train], profile, None, None).to_dict(),
         "forest_params": forest_params,
         "test": {n: scores[n].mean_efficiency for n in order},
         "closed_gap": {n: scores[n].closed_gap for n in order},
@@ -153,7 +157,8 @@ def format_tables(result: dict[str, Any]) -> str:
     lines.append(f"chosen lambda {result['lambda']:g}, dominant modes {result['modes']}; "
                  f"selector modes {result['selector_modes']}")
     lines.append(f"Seed B Table 5.6 ({result['n_test']} test cases; SBS = id "
-                 f"{result['sbs_heuristic']}; forest {result['forest_params']})")
+                 f"{result['sbs_heuristic']}, chosen on the {result['n_train']} training cases; "
+                 f"forest {result['forest_params']})")
     lines.append(f"{'selector':<17}{'test eff':>9}{'closed gap':>11}{'pick':>7}"
                  f"{'cv eff':>9}{'cv gap':>8}{'thesis':>8}")
     for n in result["test"]:

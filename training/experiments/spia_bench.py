@@ -13,6 +13,10 @@ of the longest robot's makespan (drilling, waits, tool changes) for the baseline
 heuristic, and the ceiling no schedule can pass on the first ``--ceiling-cases`` cases
 (``leftover_oracle.relaxed_bound``: optimal assignment, tool changes counted, separation
 ignored).
+
+``--start-tool`` and ``--relegation`` pick the Ch. 5 case model's start-tool rule and
+relegation setting (``envs/wing/spia_case.py``, docs/wing-cell.md#start-tools); every case of
+the bench (dataset, timing, decomposition, ceiling) is generated with them (``CaseOptions``).
 """
 
 from __future__ import annotations
@@ -26,6 +30,79 @@ import numpy as np
 
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
 from assemblyzoo.progress import progress_bar
+
+#: the Ch. 5 case model's defaults (``spia_case.DEFAULT_START_TOOL``, ``DEFAULT_RELEGATION``;
+#: a test checks they agree, so that building the parser needs no numpy stack)
+DEFAULT_START_TOOL = "draw"
+DEFAULT_RELEGATION = "on"
+
+
+@dataclass(frozen=True, slots=True)
+class CaseOptions:
+    """How the bench's Ch. 5 cases are generated (``spia_case.generate_case``'s parameters of
+    the same names; seed B §5.3.1, §5.5.1); picklable, so a backend task carries it."""
+
+    tool_layout: str = DEFAULT_TOOL_LAYOUT
+    start_tool: str = DEFAULT_START_TOOL
+    relegation: str = DEFAULT_RELEGATION
+
+    def case(self, profile: str, seed: int) -> Any:
+        """The leftover case of failure instance ``seed`` under these options."""
+        from assemblyzoo.envs.wing.spia_case import generate_case
+
+        return generate_case(profile, seed, tool_layout=self.tool_layout,
+                             start_tool=self.start_tool, relegation=self.relegation)
+
+
+def as_options(options: CaseOptions | str) -> CaseOptions:
+    """``options``, or for a tool layout name (the older signature of the functions below)
+    that layout with the default start tool and relegation."""
+    return CaseOptions(tool_layout=options) if isinstance(options, str) else options
+
+
+def case_row(profile: str, seed: int, case: int, options: CaseOptions) -> dict[str, object]:
+    """One dataset row (``spia_dataset.columns()``) of case ``case`` under ``options``: the
+    same numbers as ``spia_dataset.case_row`` for the same case (a test checks it on the
+    defaults), with the case generated per ``options``."""
+    from assemblyzoo.envs.wing.features import FEATURES, characteristic_variables
+    from assemblyzoo.envs.wing.spia_case import baseline_schedule, efficiency_eq_5_3
+    from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
+    from assemblyzoo.planners.scheduling.separation import separation_violations
+    from assemblyzoo.planners.scheduling.spia import spia
+    from assemblyzoo.training.datasets.spia_dataset import case_seed
+
+    s = case_seed(seed, case)
+    lc = options.case(profile, s)
+    base = baseline_schedule(lc)
+    row: dict[str, object] = {"case": case, "seed": s, "profile": profile}
+    row.update(zip(FEATURES, characteristic_variables(lc).tolist(), strict=True))
+    row.update(baseline_efficiency=base.efficiency,
+               baseline_tool_changes=int(base.tool_changes.sum()),
+               baseline_makespan=float(base.makespan.max()))
+    threshold = lc.problem.threshold
+    bad = int(separation_violations(base.timelines, threshold) > 0)
+    for k in range(N_HEURISTICS):
+        r = spia(lc.problem, k)
+        if not r.complete:
+            raise RuntimeError(f"SPIA heuristic {k} left tasks unscheduled on case {case}")
+        row[f"eff_{k:02d}"] = efficiency_eq_5_3(lc, r.makespan, r.tool_changes)
+        row[f"tool_changes_{k:02d}"] = int(r.tool_changes.sum())
+        row[f"makespan_{k:02d}"] = float(r.makespan.max())
+        bad += int(separation_violations(r.timelines, threshold) > 0)
+    row["n_tasks"] = len(lc.problem.service_time)
+    row["separation_violations"] = bad
+    return row
+
+
+def bench_chunk(args: tuple[str, int, int, int], options: CaseOptions) -> Any:
+    """The rows of cases LO..HI-1 of ``args`` = (profile, seed, LO, HI) under ``options``."""
+    import pandas as pd
+
+    from assemblyzoo.training.datasets.spia_dataset import columns
+
+    profile, seed, lo, hi = args
+    return pd.DataFrame([case_row(profile, seed, c, options) for c in range(lo, hi)],
+                        columns=columns())
 
 #: seed B Table 5.4 (min / avg / max efficiency, %), top heuristic M28 = id 27
 THESIS = {
@@ -45,29 +122,29 @@ def _stats(values: np.ndarray) -> dict[str, float]:
 
 
 def time_all_heuristics(profile: str, seed: int, cases: int,
-                        tool_layout: str = DEFAULT_TOOL_LAYOUT
+                        options: CaseOptions | str = DEFAULT_TOOL_LAYOUT
                         ) -> tuple[list[float], list[float]]:
     """(wall ms, CPU ms) to run all 32 heuristics on each of ``cases`` cases, in this process
     (CPU time is the fair single-core figure when other processes share the machine)."""
-    return time_chunk((profile, seed, 0, cases), tool_layout)
+    return time_chunk((profile, seed, 0, cases), options)
 
 
 TimingTask = tuple[str, int, int, int]  # (profile, seed, first case, one past the last case)
 
 
-def time_chunk(task: TimingTask, tool_layout: str = DEFAULT_TOOL_LAYOUT
+def time_chunk(task: TimingTask, options: CaseOptions | str = DEFAULT_TOOL_LAYOUT
                ) -> tuple[list[float], list[float]]:
     """``time_all_heuristics`` on cases lo..hi-1, in the process that runs the task."""
-    from assemblyzoo.envs.wing.spia_case import generate_case
     from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
     from assemblyzoo.planners.scheduling.spia import spia
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
     profile, seed, lo, hi = task
+    options = as_options(options)
     wall, cpu = [], []
-    spia(generate_case(profile, case_seed(seed, 0)).problem, 0)  # compile / load caches
+    spia(options.case(profile, case_seed(seed, 0)).problem, 0)  # compile / load caches
     for c in range(lo, hi):
-        problem = generate_case(profile, case_seed(seed, c), tool_layout=tool_layout).problem
+        problem = options.case(profile, case_seed(seed, c)).problem
         t, p = time.perf_counter(), time.process_time()
         for k in range(N_HEURISTICS):
             spia(problem, k)
@@ -77,14 +154,14 @@ def time_chunk(task: TimingTask, tool_layout: str = DEFAULT_TOOL_LAYOUT
 
 
 def _time_on(backend: Any, profile: str, seed: int, cases: int,
-             tool_layout: str = DEFAULT_TOOL_LAYOUT) -> tuple[list[float], list[float]]:
+             options: CaseOptions | str = DEFAULT_TOOL_LAYOUT) -> tuple[list[float], list[float]]:
     """The timing cases as backend tasks of ``CHUNK`` cases (run after the dataset, so each
     case has a core of its own when the cluster is otherwise idle), in case order."""
     from assemblyzoo.training.datasets.spia_dataset import CHUNK
 
     tasks = [(profile, seed, lo, min(lo + CHUNK, cases)) for lo in range(0, cases, CHUNK)]
     got: list[tuple[list[float], list[float]] | None] = [None] * len(tasks)
-    fn = functools.partial(time_chunk, tool_layout=tool_layout)
+    fn = functools.partial(time_chunk, options=options)
     for i, res in backend.imap_unordered(fn, tasks):
         got[i] = res
     wall = [v for r in got if r is not None for v in r[0]]
@@ -93,19 +170,20 @@ def _time_on(backend: Any, profile: str, seed: int, cases: int,
 
 
 def makespan_decomposition(profile: str, seed: int, cases: int, heuristic_id: int,
-                           tool_layout: str = DEFAULT_TOOL_LAYOUT) -> dict[str, dict]:
+                           options: CaseOptions | str = DEFAULT_TOOL_LAYOUT) -> dict[str, dict]:
     """Mean over ``cases`` cases of the longest robot's makespan split into drilling, waits
     and tool changes (s), for the baseline and SPIA with ``heuristic_id``; ``ideal_s`` is
     eq. 5.2's t_min."""
-    from assemblyzoo.envs.wing.spia_case import baseline_schedule, generate_case
+    from assemblyzoo.envs.wing.spia_case import baseline_schedule
     from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
     from assemblyzoo.planners.scheduling.spia import spia
     from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
+    options = as_options(options)
     rows: dict[str, list[list[float]]] = {"baseline": [], "spia_top": []}
     for c in range(cases):
-        case = generate_case(profile, case_seed(seed, c), tool_layout=tool_layout)
+        case = options.case(profile, case_seed(seed, c))
         p = case.problem
         n_ideal = ideal_tool_changes(p.tool, int(p.ability.any(axis=1).sum()))
         ideal = (float(p.service_time.sum()) + p.tool_change_time * n_ideal) / p.n_robots
@@ -124,18 +202,18 @@ def makespan_decomposition(profile: str, seed: int, cases: int, heuristic_id: in
             for key, v in rows.items()}
 
 
-def ceiling(profile: str, seed: int, cases: int, tool_layout: str = DEFAULT_TOOL_LAYOUT
+def ceiling(profile: str, seed: int, cases: int, options: CaseOptions | str = DEFAULT_TOOL_LAYOUT
             ) -> dict[str, Any]:
     """Eq. 5.3 at ``leftover_oracle.relaxed_bound``'s proven lower bound on the makespan, on
     the first ``cases`` cases: no schedule of a case scores above it."""
-    from assemblyzoo.envs.wing.spia_case import generate_case
     from assemblyzoo.planners.scheduling.leftover_oracle import relaxed_bound
     from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
+    options = as_options(options)
     eff, proven = [], 0
     for c in range(cases):
-        p = generate_case(profile, case_seed(seed, c), tool_layout=tool_layout).problem
+        p = options.case(profile, case_seed(seed, c)).problem
         b = relaxed_bound(p)
         n_ideal = ideal_tool_changes(p.tool, int(p.ability.any(axis=1).sum()))
         eff.append((float(p.service_time.sum()) + p.tool_change_time * n_ideal)
@@ -168,6 +246,12 @@ class SpiaBenchArgs:
     timing_cases: int = 50
     tool_layout: str = DEFAULT_TOOL_LAYOUT
     ceiling_cases: int = 200
+    start_tool: str = DEFAULT_START_TOOL
+    relegation: str = DEFAULT_RELEGATION
+
+    @property
+    def options(self) -> CaseOptions:
+        return CaseOptions(self.tool_layout, self.start_tool, self.relegation)
 
 
 def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = None
@@ -178,16 +262,16 @@ def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = No
     tasks on any other, timing each case inside the worker that runs it."""
     from assemblyzoo.training.backends import LocalBackend
     from assemblyzoo.training.backends.dataset import generate_dataset
-    from assemblyzoo.training.datasets.spia_dataset import _chunk
 
     profile, cases, seed, workers = args.profile, args.cases, args.seed, args.workers
     timing_cases, tool_layout, ceiling_cases = (args.timing_cases, args.tool_layout,
                                                 args.ceiling_cases)
+    options = args.options
     backend = backend or LocalBackend(workers)
     t0 = time.perf_counter()
     with progress_bar(total=cases, enabled=progress, desc="spia bench") as bar:
         frame = generate_dataset(profile, cases, seed, backend=backend, progress=bar.update,
-                                 chunk_fn=functools.partial(_chunk, tool_layout=tool_layout))
+                                 chunk_fn=functools.partial(bench_chunk, options=options))
     dataset_s = time.perf_counter() - t0
     eff = frame[[f"eff_{k:02d}" for k in range(32)]].to_numpy()
     mean = eff.mean(axis=0)
@@ -195,9 +279,9 @@ def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = No
     top = ranking[0]
     n_timing = min(timing_cases, cases)
     if backend.name == "local":
-        ms, cpu_ms = time_all_heuristics(profile, seed, n_timing, tool_layout)
+        ms, cpu_ms = time_all_heuristics(profile, seed, n_timing, options)
     else:
-        ms, cpu_ms = _time_on(backend, profile, seed, n_timing, tool_layout)
+        ms, cpu_ms = _time_on(backend, profile, seed, n_timing, options)
     return {
         "benchmark": "spia",
         "profile": profile,
@@ -221,10 +305,12 @@ def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = No
         "thesis": {**THESIS[profile], "top_heuristic_id": THESIS_TOP_ID,
                    "r2_lambda_0": THESIS_R2[profile]},
         "tool_layout": tool_layout,
+        "start_tool": options.start_tool,
+        "relegation": options.relegation,
         **fit_quality(frame),
         "vbs_efficiency_mean": float(eff.max(axis=1).mean()),
-        "decomposition": makespan_decomposition(profile, seed, cases, top, tool_layout),
-        "ceiling": (ceiling(profile, seed, min(ceiling_cases, cases), tool_layout)
+        "decomposition": makespan_decomposition(profile, seed, cases, top, options),
+        "ceiling": (ceiling(profile, seed, min(ceiling_cases, cases), options)
                     if ceiling_cases > 0 else None),
     }
 
@@ -247,7 +333,10 @@ def format_table(result: dict[str, Any]) -> str:
                  f"{result['separation_violations']}; dataset {result['dataset_seconds']:.1f} s "
                  f"on {result['workers']} workers")
     vbs = 100 * result["vbs_efficiency_mean"]
-    lines.append(f"tool layout {result['tool_layout']}; VBS {vbs:.1f}; Table 5.5 at lambda = 0: "
+    lines.append(f"tool layout {result['tool_layout']}; start tool "
+                 f"{result.get('start_tool', DEFAULT_START_TOOL)}; relegation "
+                 f"{result.get('relegation', DEFAULT_RELEGATION)}; VBS {vbs:.1f}; "
+                 f"Table 5.5 at lambda = 0: "
                  f"mean per-heuristic R^2 {result['r2_mean']:.3f}, "
                  f"pooled R^2 {result['r2_pooled']:.3f} (thesis {th['r2_lambda_0']:.3f})")
     if result["ceiling"]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from assemblyzoo.policies.single_best import SingleBest
 from assemblyzoo.training.main_job_summary import format_per_decision
 from assemblyzoo.training.report.document import Bullets, Figure, Pre, Section, Table
 
@@ -153,35 +154,57 @@ def fidelity(result: dict[str, Any]) -> Section | None:
     ])
 
 
+def _per_decision_rows(methods: dict[str, Any], gaps: dict[str, Any], n: int
+                       ) -> tuple[tuple[str, ...], ...]:
+    """One row per method, its mean, 95 % interval, ms per case and closed gap, all over the
+    same ``n`` cases (``optimum`` only in the table of its own cases, issue 26)."""
+    rows = []
+    for k, m in methods.items():
+        if m is None:
+            rows.append((k, "not trained", "–", "–", "–"))
+            continue
+        half = 1.959964 * m["efficiency_std"] / max(1, n - 1) ** 0.5
+        gap, ms = gaps.get(k), m["ms_per_case_median"]
+        rows.append((k, f"{100 * m['efficiency_mean']:.1f}",
+                     f"{100 * (m['efficiency_mean'] - half):.1f}-"
+                     f"{100 * (m['efficiency_mean'] + half):.1f}",
+                     "–" if ms is None else f"{ms:.1f}",
+                     "–" if gap is None else f"{100 * gap:.0f}"))
+    return tuple(rows)
+
+
+PER_DECISION_HEADER = ("method", "mean %", "95 % CI", "ms per case", "closed gap vs VBS %")
+
+
 def per_decision(result: dict[str, Any]) -> Section | None:
     """Per-decision selection, both profiles: every method's held-out efficiency with a 95 %
-    interval, the oracle's proven fraction and gaps, training time and samples."""
+    interval on every held-out case, then every method on the optimum's cases (each table
+    over its own cases), the oracle's proven fraction and gaps, training time and samples."""
     stage = result.get("per_decision")
     if not stage:
         return None
     parts: list[Any] = []
     for profile, pd_ in stage["profiles"].items():
-        c, rows = pd_["config"], []
-        for k, m in pd_["methods"].items():
-            if m is None:
-                rows.append((k, "not trained", "–", "–", "–"))
-                continue
-            n = c["optimum_cases"] if k == "optimum" else c["cases"]
-            half = 1.959964 * m["efficiency_std"] / max(1, n - 1) ** 0.5
-            gap = pd_["closed_gap_vs_vbs"].get(k)
-            ms = m["ms_per_case_median"]
-            rows.append((k, f"{100 * m['efficiency_mean']:.1f}",
-                         f"{100 * (m['efficiency_mean'] - half):.1f}-"
-                         f"{100 * (m['efficiency_mean'] + half):.1f}",
-                         "–" if ms is None else f"{ms:.1f}",
-                         "–" if gap is None else f"{100 * gap:.0f}"))
+        c = pd_["config"]
+        everywhere = {k: m for k, m in pd_["methods"].items() if k != "optimum"}
         tr, opt = pd_["training"], pd_.get("optimum")
+        sbs = pd_.get("sbs")
+        chosen = (f"chosen on {SingleBest.from_dict(sbs).cases_text()}" if sbs
+                  else "on the training cases")
         parts.append(Table(
-            ("method", "mean %", "95 % CI", "ms per case", "closed gap vs VBS %"), tuple(rows),
-            f"{profile}: {c['cases']} held-out cases, trained on {c['train_cases']} others; "
-            f"SBS = id {pd_['sbs_heuristic']} (on the training cases), base of the rollout and "
-            f"of the learned policies; the optimum row covers the first {c['optimum_cases']} "
-            f"held-out cases ({c['optimum_limit']:.0f} s of CP-SAT each)."))
+            PER_DECISION_HEADER, _per_decision_rows(everywhere, pd_["closed_gap_vs_vbs"],
+                                                    c["cases"]),
+            f"{profile}: all {c['cases']} held-out cases, trained on {c['train_cases']} "
+            f"others; SBS = id {pd_['sbs_heuristic']} ({chosen}), base of the rollout and "
+            f"of the learned policies."))
+        if opt and "methods" in opt:
+            parts.append(Table(
+                PER_DECISION_HEADER, _per_decision_rows(opt["methods"],
+                                                        opt["closed_gap_vs_vbs"],
+                                                        opt["cases"]),
+                f"{profile}: every method on the {opt['cases']} held-out cases CP-SAT ran on "
+                f"({c['optimum_limit']:.0f} s each); means and closed gaps over those cases "
+                f"only."))
         rl = tr.get("rl") or {}
         text = (f"{profile}: the DAgger policy (extra-trees on outcome features, "
                 f"{c['dagger_iterations']} iterations on one-step rollout values) trained in "

@@ -11,6 +11,7 @@ from assemblyzoo.cli.common import (
     positive_float,
     positive_int,
     progress_enabled,
+    seed_int,
 )
 from assemblyzoo.training.experiments import chair_bench as lib
 
@@ -18,7 +19,7 @@ from assemblyzoo.training.experiments import chair_bench as lib
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", type=positive_int, default=20,
                         help="Alg. 1 runs (planner seeds)")
-    parser.add_argument("--seed", type=int, default=0, help="first planner seed")
+    parser.add_argument("--seed", type=seed_int, default=0, help="first planner seed")
     parser.add_argument("--budget", type=positive_int, default=2_000_000,
                         help="work budget per run (assignments + min-conflicts steps)")
     parser.add_argument("--time-limit", type=positive_float, default=60.0,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from assemblyzoo.cli.common import add_json_option, write_json
+from assemblyzoo.cli.common import add_json_option, seed_int, write_json
 from assemblyzoo.training.experiments import envs_bench as lib
 
 
@@ -16,7 +16,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "(default %(default)s s)")
     parser.add_argument("--episodes", type=int, default=d.min_episodes,
                         help="episodes each env plays at least (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=d.seed,
+    parser.add_argument("--seed", type=seed_int, default=d.seed,
                         help="seed of the first episode; episode i uses seed + i")
     add_json_option(parser)
 

@@ -13,6 +13,7 @@ from assemblyzoo.cli.common import (
     positive_int,
     profile_sets,
     progress_enabled,
+    seed_int,
 )
 from assemblyzoo.training.experiments import mobility_bench as lib
 
@@ -24,7 +25,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="cases per profile (thesis 300)")
     parser.add_argument("--bottom", type=fraction, default=0.15,
                         help="share re-planned (the lowest efficiencies)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the failure instances")
+    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the failure instances")
     parser.add_argument("--all-coas", action="store_true", help="run COAs 1-5 (default COA 1)")
     parser.add_argument("--increments", type=non_negative_int, default=5,
                         help="placement candidates each way of nominal (thesis 5)")

@@ -14,6 +14,8 @@ from assemblyzoo.cli.common import (
     positive_float,
     positive_int,
     progress_enabled,
+    refuse_option,
+    seed_int,
 )
 from assemblyzoo.training.experiments import per_decision_bench as lib
 
@@ -23,15 +25,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
                         help="failure profile set")
     parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
-    parser.add_argument("--seed", type=int, default=d.seed, help="dataset seed")
+    parser.add_argument("--seed", type=seed_int, default=d.seed, help="dataset seed")
     parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
                         help="training cases, disjoint from the held-out")
     parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
                         help="DAgger iterations (the first rolls in with the expert)")
     parser.add_argument("--optimum-cases", type=non_negative_int, default=d.optimum_cases,
                         help="held-out cases also solved by CP-SAT")
-    parser.add_argument("--optimum-limit", type=positive_float, default=d.optimum_limit,
-                        help="CP-SAT seconds per case")
+    parser.add_argument("--optimum-limit", type=positive_float, default=None,
+                        help=f"CP-SAT seconds per case, with --optimum-cases (default "
+                             f"{d.optimum_limit:g})")
     parser.add_argument("--rl-steps", type=non_negative_int, default=d.rl_steps,
                         help="MaskablePPO timesteps, warm-started from DAgger; 0: no "
                              "learned_rl")
@@ -45,9 +48,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.optimum_limit is not None and not args.optimum_cases:
+        refuse_option("--optimum-limit", "applies with --optimum-cases N (N >= 1)")
+    if args.optimum_cases > args.cases:
+        refuse_option("--optimum-cases", f"is {args.optimum_cases}, more than the "
+                                         f"{args.cases} held-out cases (--cases)")
+    limit = lib.PerDecisionArgs().optimum_limit if args.optimum_limit is None else (
+        args.optimum_limit)
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                                  args.dagger_iterations, args.optimum_cases,
-                                 args.optimum_limit, rl_steps=args.rl_steps)
+                                 limit, rl_steps=args.rl_steps)
     result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
         params, progress_enabled(args), backend))
     result.pop("_example")

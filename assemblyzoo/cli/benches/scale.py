@@ -14,6 +14,7 @@ from assemblyzoo.cli.common import (
     positive_int,
     profile_set,
     progress_enabled,
+    seed_int,
 )
 from assemblyzoo.training.experiments import scale_bench as lib
 
@@ -39,7 +40,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="failure instances per size")
     parser.add_argument("--profile", type=profile_set, default="ch5-1",
                         help="failure profile set")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the failure instances")
+    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the failure instances")
     parser.add_argument("--heuristic", type=int_in(0, 31), default=27,
                         help="SPIA heuristic id 0..31")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],

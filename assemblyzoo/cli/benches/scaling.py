@@ -12,6 +12,8 @@ from assemblyzoo.cli.common import (
     positive_float,
     positive_int,
     progress_enabled,
+    refuse_option,
+    seed_int,
 )
 from assemblyzoo.errors import CheckFailed
 from assemblyzoo.training.experiments import scaling_bench as lib
@@ -34,10 +36,11 @@ def _problems(text: str) -> list[str]:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--problems", type=_problems, default=lib.DEFAULT_PROBLEMS,
-                        help="comma-separated stairs-N / grid-N")
+    parser.add_argument("--problems", type=_problems, default=None,
+                        help="comma-separated stairs-N / grid-N (default: "
+                             f"{','.join(lib.DEFAULT_PROBLEMS)}; not with --family)")
     parser.add_argument("--runs", type=positive_int, default=10, help="Alg. 1 runs per problem")
-    parser.add_argument("--seed", type=int, default=0, help="first planner seed")
+    parser.add_argument("--seed", type=seed_int, default=0, help="first planner seed")
     parser.add_argument("--time-limit", type=positive_float, default=60.0,
                         help="wall-clock cap of one Alg. 1 run (s)")
     parser.add_argument("--naive-limit", type=non_negative_float, default=60.0,
@@ -54,7 +57,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    names = args.problems if isinstance(args.problems, list) else _problems(args.problems)
+    if args.family and args.problems is not None:
+        refuse_option("--problems", "does not apply with --family (the family is its own set "
+                      "of problems)", hint="drop one of them")
+    names = list(lib.DEFAULT_PROBLEMS) if args.problems is None else args.problems
     params = lib.ScalingBenchArgs(
         problems=tuple(names), runs=args.runs, seed=args.seed, time_limit=args.time_limit,
         naive_limit=args.naive_limit, cpsat_limit=args.cpsat_limit, budget=args.budget,

@@ -15,6 +15,7 @@ from assemblyzoo.cli.common import (
     int_at_least,
     positive_int,
     profile_set,
+    seed_int,
 )
 from assemblyzoo.training.experiments import selection_bench as lib
 
@@ -26,7 +27,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", type=profile_set, default="ch5-1",
                         help="failure profile (ch5-1, ch5-2)")
     parser.add_argument("--cases", type=positive_int, default=1000, help="cases to generate")
-    parser.add_argument("--seed", type=int, default=0, help="dataset, split and selector seed")
+    parser.add_argument("--seed", type=seed_int, default=0, help="dataset, split and selector seed")
     parser.add_argument("--folds", type=int_at_least(2), default=5, help="k of the k-fold CV")
     parser.add_argument("--plot", default=None,
                         help="Fig. 5.6-like PNG (default runs/selection_<profile>_s<seed>.png)")
