@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 
@@ -39,7 +41,7 @@ def test_coa2__misses_one_rib_inside_a_pairs_region():
 
     assert COA_MISSING[2] == ("rib05",)
     bases = sorted({float(r.base[0]) for r in wing_cell(1).robots})  # one x per pair
-    boundaries = [(a + b) / 2 for a, b in zip(bases, bases[1:])]  # between two pairs
+    boundaries = [(a + b) / 2 for a, b in itertools.pairwise(bases)]  # between two pairs
     assert boundaries and all(abs(rib_x(5) - b) >= 4.0 for b in boundaries)
     assert any(abs(rib_x(7) - b) < 4.0 for b in boundaries)  # the old choice sat on one
 

@@ -20,7 +20,13 @@ from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.features import FEATURES, characteristic_variables
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
-from assemblyzoo.envs.wing.spia_case import baseline_schedule, efficiency_eq_5_3, generate_case
+from assemblyzoo.envs.wing.spia_case import (
+    BaselineResult,
+    LeftoverCase,
+    baseline_schedule,
+    efficiency_eq_5_3,
+    generate_case,
+)
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.spia import spia
@@ -73,6 +79,13 @@ def case_row(profile: str, seed: int, case: int, tool_layout: str = DEFAULT_TOOL
     """Every number of one dataset row (keys: ``columns()``)."""
     s = case_seed(seed, case)
     lc, base = _leftover(profile, s, tool_layout, cell)
+    return leftover_row(case, s, profile, lc, base)
+
+
+def leftover_row(case: int, s: int, profile: str, lc: LeftoverCase, base: BaselineResult
+                 ) -> dict[str, object]:
+    """The dataset row (keys: ``columns()``) of case index ``case``, failure seed ``s``: the
+    leftover case ``lc``, its Table 5.4 ``base``-line, and all 32 SPIA heuristics on it."""
     row: dict[str, object] = {"case": case, "seed": s, "profile": profile}
     row.update(zip(FEATURES, characteristic_variables(lc).tolist(), strict=True))
     row.update(baseline_efficiency=base.efficiency,

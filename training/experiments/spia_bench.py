@@ -64,34 +64,12 @@ def case_row(profile: str, seed: int, case: int, options: CaseOptions) -> dict[s
     """One dataset row (``spia_dataset.columns()``) of case ``case`` under ``options``: the
     same numbers as ``spia_dataset.case_row`` for the same case (a test checks it on the
     defaults), with the case generated per ``options``."""
-    from assemblyzoo.envs.wing.features import FEATURES, characteristic_variables
-    from assemblyzoo.envs.wing.spia_case import baseline_schedule, efficiency_eq_5_3
-    from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
-    from assemblyzoo.planners.scheduling.separation import separation_violations
-    from assemblyzoo.planners.scheduling.spia import spia
-    from assemblyzoo.training.datasets.spia_dataset import case_seed
+    from assemblyzoo.envs.wing.spia_case import baseline_schedule
+    from assemblyzoo.training.datasets.spia_dataset import case_seed, leftover_row
 
     s = case_seed(seed, case)
     lc = options.case(profile, s)
-    base = baseline_schedule(lc)
-    row: dict[str, object] = {"case": case, "seed": s, "profile": profile}
-    row.update(zip(FEATURES, characteristic_variables(lc).tolist(), strict=True))
-    row.update(baseline_efficiency=base.efficiency,
-               baseline_tool_changes=int(base.tool_changes.sum()),
-               baseline_makespan=float(base.makespan.max()))
-    threshold = lc.problem.threshold
-    bad = int(separation_violations(base.timelines, threshold) > 0)
-    for k in range(N_HEURISTICS):
-        r = spia(lc.problem, k)
-        if not r.complete:
-            raise RuntimeError(f"SPIA heuristic {k} left tasks unscheduled on case {case}")
-        row[f"eff_{k:02d}"] = efficiency_eq_5_3(lc, r.makespan, r.tool_changes)
-        row[f"tool_changes_{k:02d}"] = int(r.tool_changes.sum())
-        row[f"makespan_{k:02d}"] = float(r.makespan.max())
-        bad += int(separation_violations(r.timelines, threshold) > 0)
-    row["n_tasks"] = len(lc.problem.service_time)
-    row["separation_violations"] = bad
-    return row
+    return leftover_row(case, s, profile, lc, baseline_schedule(lc))
 
 
 def bench_chunk(args: tuple[str, int, int, int], options: CaseOptions) -> Any:
