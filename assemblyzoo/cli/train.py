@@ -180,7 +180,11 @@ def _train_per_decision(args: argparse.Namespace) -> int:
                           unit="cases") as bar:
             policy, summary = train_per_decision(job, backend, parts, args.resume,
                                                  bar.update, policy_path=args.out)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as exc:
+        from assemblyzoo.cli import interrupted
+
+        if not interrupted(exc):  # Ctrl-C, also inside compiled code (cli.interrupted)
+            raise
         print(f"interrupted; finished parts are in {parts}/: rerun the same command with "
               f"--resume to continue", file=sys.stderr)
         return 130
