@@ -72,7 +72,10 @@ from assemblyzoo.envs.wing.types import FailureInstance, WingCell
 from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.scheduling.offset import OffsetSchedule, offset_schedule
 from assemblyzoo.planners.scheduling.partition import fair_partition
-from assemblyzoo.planners.scheduling.readings import CLEARANCES, MARGIN_TESTS, RELEGATIONS
+from assemblyzoo.planners.scheduling.readings import (
+    RELEGATIONS,
+    check_market_readings,
+)
 from assemblyzoo.planners.scheduling.timeline import REPAIR, WAIT, Timeline
 
 #: ft: relegated holes further apart than this (about two hole pitches) are in different cities
@@ -121,11 +124,7 @@ class PlanParams:
             raise ValueError("overlap_width, side_gap and band_width must be >= 0 ft")
         if self.band_split not in BAND_SPLITS:
             raise ValueError(f"band_split must be one of {BAND_SPLITS}, got {self.band_split!r}")
-        if self.margin_test not in MARGIN_TESTS:
-            raise ValueError(f"margin_test must be one of {MARGIN_TESTS}, got "
-                             f"{self.margin_test!r}")
-        if self.clearance not in CLEARANCES:
-            raise ValueError(f"clearance must be one of {CLEARANCES}, got {self.clearance!r}")
+        check_market_readings(self.margin_test, self.clearance)
 
     @property
     def fraction(self) -> float:

@@ -55,7 +55,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.planners.scheduling.city_placement import best_placement
-from assemblyzoo.planners.scheduling.readings import CLEARANCES, MARGIN_TESTS
+from assemblyzoo.planners.scheduling.readings import (
+    CLEARANCES,
+    MARGIN_TESTS,
+    check_market_readings,
+)
 
 __all__ = ["CLEARANCES", "MARGIN_TESTS", "Market", "MarketStats", "market_optimise",
            "sell_one"]
@@ -79,11 +83,7 @@ class Market:
     d_ee: float = 2.0  # ft, end-effector diameter (the "d-ee" clearance)
 
     def __post_init__(self) -> None:
-        if self.margin_test not in MARGIN_TESTS:
-            raise ValueError(f"margin_test must be one of {MARGIN_TESTS}, got "
-                             f"{self.margin_test!r}")
-        if self.clearance not in CLEARANCES:
-            raise ValueError(f"clearance must be one of {CLEARANCES}, got {self.clearance!r}")
+        check_market_readings(self.margin_test, self.clearance)
 
     @property
     def sale_clearance(self) -> float:

@@ -9,7 +9,7 @@ planners/scheduling/market.py (§3.3.2-3.3.3), ``RELEGATIONS`` in envs/wing/two_
 
 from __future__ import annotations
 
-__all__ = ["BAND_SPLITS", "CLEARANCES", "MARGIN_TESTS", "RELEGATIONS"]
+__all__ = ["BAND_SPLITS", "CLEARANCES", "MARGIN_TESTS", "RELEGATIONS", "check_market_readings"]
 
 #: Alg. 1 lines 13-14: the buyer's margin after the sale, or the whole schedule's largest
 MARGIN_TESTS: tuple[str, ...] = ("buyer", "schedule")
@@ -20,3 +20,12 @@ CLEARANCES: tuple[str, ...] = ("alpha-d-ee", "d-ee")
 RELEGATIONS: tuple[str, ...] = ("middle-spar", "spanwise-band")
 #: how the middle spar's band goes to the robots (§3.3.1 condition (iii), and two others)
 BAND_SPLITS: tuple[str, ...] = ("equal-time", "pairs", "balanced")
+
+
+def check_market_readings(margin_test: str, clearance: str) -> None:
+    """``ValueError`` unless ``margin_test`` is one of ``MARGIN_TESTS`` and ``clearance`` one
+    of ``CLEARANCES`` (the market's and the nominal plan's parameters of the same names)."""
+    if margin_test not in MARGIN_TESTS:
+        raise ValueError(f"margin_test must be one of {MARGIN_TESTS}, got {margin_test!r}")
+    if clearance not in CLEARANCES:
+        raise ValueError(f"clearance must be one of {CLEARANCES}, got {clearance!r}")
