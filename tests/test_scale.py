@@ -11,7 +11,7 @@ from assemblyzoo.cli import main
 from assemblyzoo.envs.wing.large_cell import (
     LargeCellSpec,
     baseline_on_plan,
-    large_plan,
+    large_ch5_plan,
     large_wing_cell,
 )
 from assemblyzoo.training.scale import SizeTask, fit_exponents, growth_exponent, time_size
@@ -64,7 +64,7 @@ def test_large_plan__schedules_a_generated_case_safely() -> None:
     from assemblyzoo.envs.wing.large_cell import large_case
     from assemblyzoo.planners.scheduling.separation import separation_violations
 
-    plan = large_plan(3, 0.5)
+    plan = large_ch5_plan(3, 0.5)
     case = large_case(3, 0.5, "ch5-1", 7)
     base = baseline_on_plan(plan, case)
     assert 0 < base.efficiency <= 1

@@ -163,3 +163,53 @@ def test_bench_rows__the_dataset_rows_on_the_defaults():
     assert ours.equals(spia_dataset._chunk(args))
     other = bench_chunk(args, CaseOptions(start_tool="last-hole", relegation="on"))
     assert not other.equals(ours)
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_schedule_wing_ch5_methods__schedule_the_generate_case_case(seed: int) -> None:
+    """``schedule wing --method spia`` draws its failures and start tools from one Generator
+    as ``generate_case`` does: its leftover tasks, their holes and every current tool are the
+    case's (issue 25: one case model in schedule files and in the Ch. 5 benches)."""
+    from assemblyzoo.envs.wing.schedule import run_spia
+    from assemblyzoo.envs.wing.spia_case import DEFAULT_START_TOOL
+
+    case = generate_case("ch5-2", seed)
+    plan = plan_for(1, "work", ch5_plan_params())
+    rng = np.random.default_rng(seed)
+    failures = sample_failures("ch5-2", 4, rng)
+    sched = run_spia(plan, failures, 27, DEFAULT_START_TOOL, rng)
+    assert len(sched.cities) == len(case.cities)
+    for a, b in zip(sched.cities.holes, case.cities.holes, strict=True):
+        np.testing.assert_array_equal(a, b)
+    again, _ = case_from_failures(plan, failures, "ch5-2", seed, DEFAULT_START_TOOL,
+                                  _after(seed))
+    np.testing.assert_array_equal(again.problem.current_tool, case.problem.current_tool)
+    assert sched.stats["efficiency_eq_5_3"] == pytest.approx(
+        spia_case.efficiency_eq_5_3(case, *_spia_figures(case, 27)))
+
+
+def _after(seed: int) -> np.random.Generator:
+    """The case's Generator after its failures, as ``generate_case`` hands it on."""
+    rng = np.random.default_rng(seed)
+    sample_failures("ch5-2", 4, rng)
+    return rng
+
+
+def _spia_figures(case: spia_case.LeftoverCase, heuristic: int) -> tuple:
+    from assemblyzoo.planners.scheduling.spia import spia
+
+    r = spia(case.problem, heuristic)
+    return r.makespan, r.tool_changes
+
+
+def test_large_case__draws_its_start_tools_on_the_ch5_plan() -> None:
+    """A generated wing's case follows the mock wing's Ch. 5 case model (issue 25): the
+    ``draw`` rule from the case's Generator, on ``ch5_plan_params``."""
+    from assemblyzoo.envs.wing.large_cell import large_case
+
+    a, b = large_case(3, 0.5, "ch5-1", 4), large_case(3, 0.5, "ch5-1", 4)
+    assert a.start_tool == "draw" and a.plan_params == ch5_plan_params()
+    np.testing.assert_array_equal(a.problem.current_tool, b.problem.current_tool)
+    lh = large_case(3, 0.5, "ch5-1", 4, start_tool="last-hole")
+    assert len(lh.cities) == len(a.cities)  # the same failures and tasks, other tools
+    assert set(np.unique(a.problem.current_tool)) <= set(range(len(TOOLS)))

@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from assemblyzoo.envs.wing.failures import sample_failures
     from assemblyzoo.envs.wing.geometry import wing_cell
     from assemblyzoo.envs.wing.schedule import run_case, run_optimum, run_rollout, run_spia
-    from assemblyzoo.envs.wing.spia_case import ch5_plan_params
+    from assemblyzoo.envs.wing.spia_case import DEFAULT_START_TOOL, ch5_plan_params
     from assemblyzoo.envs.wing.two_stage import nominal_plan
 
     if args.base is not None:  # before any work (docs/cli.md#error-contract)
@@ -113,19 +113,23 @@ def run(args: argparse.Namespace) -> int:
     # the Ch. 5 methods schedule the Ch. 5 cases' leftovers, on their own plan (issue 25)
     ch5 = args.method in ("spia", "rollout", "optimum")
     plan = nominal_plan(cell, ch5_plan_params() if ch5 else None)
-    failures = sample_failures(args.profile, cell.n_robots, np.random.default_rng(args.seed))
+    # one Generator draws the failures, then the Ch. 5 start tools: the case of generate_case
+    rng = np.random.default_rng(args.seed)
+    failures = sample_failures(args.profile, cell.n_robots, rng)
     if args.method == "spia":
-        sched = run_spia(plan, failures, args.heuristic)
+        sched = run_spia(plan, failures, args.heuristic, DEFAULT_START_TOOL, rng)
     elif args.method == "rollout":
         if args.base is None:
             args.base = default_base(args.profile, args.coa, args.cell_file)
-        sched = run_rollout(plan, failures, args.base)
+        sched = run_rollout(plan, failures, args.base, DEFAULT_START_TOOL, rng)
     elif args.method == "optimum":
-        sched = run_optimum(plan, failures, args.time_limit)
+        sched = run_optimum(plan, failures, args.time_limit, start_tool=DEFAULT_START_TOOL,
+                            rng=rng)
     else:
         sched = run_case(plan, failures, args.method)
     doc = schedule_to_dict(plan, sched, {"coa": args.coa,
                                          "profile": args.profile, "seed": args.seed,
+                                         **({"start_tool": DEFAULT_START_TOOL} if ch5 else {}),
                                          **({"heuristic": args.heuristic}
                                             if args.method == "spia" else {}),
                                          **({"time_limit": args.time_limit}

@@ -41,13 +41,16 @@ from assemblyzoo.envs.wing.geometry import (
     SPARS,
 )
 from assemblyzoo.envs.wing.spia_case import (
+    DEFAULT_START_TOOL,
     BaselineResult,
     LeftoverCase,
     baseline_schedule,
     case_from_failures,
+    ch5_plan_params,
 )
-from assemblyzoo.envs.wing.two_stage import NominalPlan, nominal_plan
+from assemblyzoo.envs.wing.two_stage import NominalPlan, PlanParams, nominal_plan
 from assemblyzoo.envs.wing.types import Robot, WingCell
+from assemblyzoo.frozen import read_only
 
 RIBS_PER_PAIR = 7  # rib spacings of span per robot pair (14 ft, as the mock wing's)
 MEAN_RIB_HOLES = sum(RIB_HOLES) / len(RIB_HOLES)  # 90.3 holes per rib on the mock wing
@@ -143,21 +146,37 @@ def large_wing_cell(pairs: int, density: float = 1.0) -> WingCell:
     return cell
 
 
+def large_plan(pairs: int, density: float = 1.0, params: PlanParams | None = None
+               ) -> NominalPlan:
+    """The (cached, per process, read-only) Ch. 3 nominal plan of a generated wing with
+    ``params`` (default ``PlanParams()``, Ch. 3's)."""
+    return _cached_plan(pairs, density, params if params is not None else PlanParams())
+
+
 @functools.cache
-def large_plan(pairs: int, density: float = 1.0) -> NominalPlan:
-    """The (cached, per process) Ch. 3 nominal plan of a generated wing."""
-    return nominal_plan(large_wing_cell(pairs, density))
+def _cached_plan(pairs: int, density: float, params: PlanParams) -> NominalPlan:
+    return read_only(nominal_plan(large_wing_cell(pairs, density), params))
+
+
+def large_ch5_plan(pairs: int, density: float = 1.0) -> NominalPlan:
+    """The plan of a generated wing's Ch. 5 cases: ``spia_case.ch5_plan_params``, as on the
+    mock wing."""
+    return large_plan(pairs, density, ch5_plan_params())
 
 
 # --- leftover cases of a generated wing (seed B Ch. 5 on a larger cell) ---------------------
 
 
-def large_case(pairs: int, density: float, profile: str, seed: int) -> LeftoverCase:
-    """The leftover case of failure instance ``seed`` (np.random.default_rng(seed)) on a
-    generated wing, as ``spia_case.generate_case`` draws it on the mock wing."""
-    plan = large_plan(pairs, density)
-    failures = sample_failures(profile, plan.cell.n_robots, np.random.default_rng(seed))
-    return case_from_failures(plan, failures, profile, seed)[0]
+def large_case(pairs: int, density: float, profile: str, seed: int,
+               start_tool: str = DEFAULT_START_TOOL) -> LeftoverCase:
+    """The leftover case of failure instance ``seed`` on a generated wing, drawn as
+    ``spia_case.generate_case`` draws it on the mock wing: one Generator,
+    np.random.default_rng(seed), draws the failures and then the start tools, on the Ch. 5
+    plan (``large_ch5_plan``)."""
+    plan = large_ch5_plan(pairs, density)
+    rng = np.random.default_rng(seed)
+    failures = sample_failures(profile, plan.cell.n_robots, rng)
+    return case_from_failures(plan, failures, profile, seed, start_tool, rng)[0]
 
 
 def baseline_on_plan(plan: NominalPlan, case: LeftoverCase) -> BaselineResult:

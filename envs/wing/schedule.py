@@ -270,8 +270,15 @@ def run_greedy(plan: NominalPlan, failures: FailureInstance) -> WingSchedule:
                    {"cities": len(cities), "wait_time": waits})
 
 
-def run_spia(plan: NominalPlan, failures: FailureInstance, heuristic_id: int) -> WingSchedule:
+def run_spia(plan: NominalPlan, failures: FailureInstance, heuristic_id: int,
+             start_tool: str = "last-hole", rng: np.random.Generator | None = None
+             ) -> WingSchedule:
     """Seed B Ch. 5: the nominal stage of Ch. 3, then SPIA (Alg. 2) on the tool-typed leftovers.
+
+    The robots' current tools follow ``start_tool`` (``spia_case.start_tools``; a drawn rule
+    takes ``rng``, the Generator the failures were drawn from, as ``generate_case`` does, so
+    that ``schedule wing`` schedules the very case of ``generate_case``); the same for
+    ``run_rollout`` and ``run_optimum``.
 
     ``efficiency`` is eq. 3.4 over the whole schedule; ``stats`` holds eq. 5.3 of the leftover
     stage (``efficiency_eq_5_3``) and the tool changes.
@@ -279,7 +286,7 @@ def run_spia(plan: NominalPlan, failures: FailureInstance, heuristic_id: int) ->
     from assemblyzoo.envs.wing.spia_case import case_from_failures, efficiency_eq_5_3
     from assemblyzoo.planners.scheduling.spia import spia
 
-    case, nominal = case_from_failures(plan, failures)
+    case, nominal = case_from_failures(plan, failures, start_tool=start_tool, rng=rng)
     result = spia(case.problem, heuristic_id)
     stats = {"cities": len(case.cities), "heuristic_id": heuristic_id,
              "efficiency_eq_5_3": efficiency_eq_5_3(case, result.makespan, result.tool_changes),
@@ -300,14 +307,16 @@ def _with_leftover(plan: NominalPlan, method: str, nominal: NominalExecution,
                    nominal.end, stats)
 
 
-def run_rollout(plan: NominalPlan, failures: FailureInstance, base: int = 5) -> WingSchedule:
+def run_rollout(plan: NominalPlan, failures: FailureInstance, base: int = 5,
+                start_tool: str = "last-hole", rng: np.random.Generator | None = None
+                ) -> WingSchedule:
     """The nominal stage of Ch. 3, then the fortified one-step rollout over SPIA's
     per-decision heuristic choices with ``base`` as base heuristic (``planners/scheduling/
     rollout.py``); ``stats`` holds eq. 5.3 of the leftover stage and the tool changes."""
     from assemblyzoo.envs.wing.spia_case import case_from_failures, efficiency_eq_5_3
     from assemblyzoo.planners.scheduling.rollout import RolloutParams, rollout
 
-    case, nominal = case_from_failures(plan, failures)
+    case, nominal = case_from_failures(plan, failures, start_tool=start_tool, rng=rng)
     ro = rollout(case.problem, RolloutParams(base=base))
     r = ro.result
     stats = {"cities": len(case.cities), "base_heuristic": base,
@@ -318,7 +327,8 @@ def run_rollout(plan: NominalPlan, failures: FailureInstance, base: int = 5) -> 
 
 
 def run_optimum(plan: NominalPlan, failures: FailureInstance, time_limit: float = 30.0,
-                workers: int = 1) -> WingSchedule:
+                workers: int = 1, start_tool: str = "last-hole",
+                rng: np.random.Generator | None = None) -> WingSchedule:
     """The nominal stage of Ch. 3, then the exact leftover oracle (``leftover_optimum``) on the
     tool-typed leftovers of seed B Ch. 5, hinted with the schedule of SPIA's best heuristic on
     the case (VBS), so its leftover stage is never longer than any SPIA heuristic's.
@@ -334,7 +344,7 @@ def run_optimum(plan: NominalPlan, failures: FailureInstance, time_limit: float 
     from assemblyzoo.planners.scheduling.leftover_oracle import leftover_optimum
     from assemblyzoo.planners.scheduling.spia import spia
 
-    case, nominal = case_from_failures(plan, failures)
+    case, nominal = case_from_failures(plan, failures, start_tool=start_tool, rng=rng)
     runs = [spia(case.problem, k) for k in range(N_HEURISTICS)]
     vbs = min((r for r in runs if r.complete), key=lambda r: r.makespan.max(), default=None)
     result = leftover_optimum(case.problem, time_limit=time_limit, workers=workers,

@@ -66,12 +66,12 @@ def _leftover(profile: str, seed: int, tool_layout: str, cell: str) -> tuple[Any
         LargeCellSpec,
         baseline_on_plan,
         large_case,
-        large_plan,
+        large_ch5_plan,
     )
 
     spec = LargeCellSpec.parse(cell)
     case = large_case(spec.pairs, spec.density, profile, seed)
-    return case, baseline_on_plan(large_plan(spec.pairs, spec.density), case)
+    return case, baseline_on_plan(large_ch5_plan(spec.pairs, spec.density), case)
 
 
 def case_row(profile: str, seed: int, case: int, tool_layout: str = DEFAULT_TOOL_LAYOUT,

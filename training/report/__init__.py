@@ -109,16 +109,17 @@ def example_case(cell: str, profile: str, seed: int) -> tuple[Any, Any, Any]:
         from assemblyzoo.envs.wing.spia_case import baseline_schedule, generate_case, plan_for
 
         case = generate_case(profile, seed)
-        return plan_for(case.coa), case, baseline_schedule(case)
+        return (plan_for(case.coa, case.tool_layout, case.plan_params), case,
+                baseline_schedule(case))
     from assemblyzoo.envs.wing.large_cell import (
         LargeCellSpec,
         baseline_on_plan,
         large_case,
-        large_plan,
+        large_ch5_plan,
     )
 
     spec = LargeCellSpec.parse(cell)
-    plan = large_plan(spec.pairs, spec.density)
+    plan = large_ch5_plan(spec.pairs, spec.density)
     case = large_case(spec.pairs, spec.density, profile, seed)
     return plan, case, baseline_on_plan(plan, case)
 
