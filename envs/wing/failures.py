@@ -41,8 +41,10 @@ CH5_PROFILES: tuple[FailureProfile, ...] = (
     FailureProfile((4123, 1643), (5498, 1205), (696, 214)),
     FailureProfile((3480, 2008), (4640, 1472), (803, 268)),
 )
+#: the names of Table 5.1's profiles, the leftover cases' profiles (the one place they are spelt)
+CH5_PROFILE_NAMES: tuple[str, ...] = ("ch5-1", "ch5-2")
 PROFILE_SETS: tuple[str, ...] = (
-    tuple(f"ch4-{k}" for k in range(1, 6)) + ("ch5-1", "ch5-2")
+    tuple(f"ch4-{k}" for k in range(1, 6)) + CH5_PROFILE_NAMES
 )
 
 
@@ -51,7 +53,7 @@ def profiles_of(profile_set: str) -> tuple[tuple[FailureProfile, ...], bool]:
     if profile_set.startswith("ch4-") and profile_set in PROFILE_SETS:
         k = int(profile_set[4:])
         return CH4_PROFILES[:k], k > 1
-    if profile_set in ("ch5-1", "ch5-2"):
+    if profile_set in CH5_PROFILE_NAMES:
         return (CH5_PROFILES[int(profile_set[4:]) - 1],), False
     raise ValueError(f"unknown failure profile {profile_set!r}; choose one of {PROFILE_SETS}")
 

@@ -1,0 +1,84 @@
+"""The size ladder: leftover problems from seed B's mock wing up to where exact search runs out.
+
+A rung is a cell on which Ch. 5's leftover cases are drawn (seed B §5.5.1, Table 5.1's
+profiles), named in one place (``RUNGS``) and taken by every command and environment that
+takes leftover cases (``--rung R`` or ``--cell pairs=P[,density=D]``; docs/wing-cell.md#size-
+ladder):
+
+- ``S``: the mock wing itself (seed B's cell, ``spia_case.generate_case``), 4 robots, about
+  36 leftover tasks: CP-SAT proves the optimum in seconds;
+- ``M``, ``L``, ``XL``: generated wings (``large_cell``, the mock wing's layout repeated along
+  the span, constant section) of 4, 8 and 12 robot pairs — 8, 16 and 24 robots, about 90, 190
+  and 280 leftover tasks. DECISION (seed B stops at the mock wing): the top rung is the largest
+  repeat of the mock wing's pair on which the one-step rollout still finishes a case in about
+  a minute on one core (README, "Size ladder", gives the measured times).
+
+A rung's case ``seed`` is drawn as on the mock wing (one Generator, failures then start tools),
+so ``rung_case("S", p, s)`` is ``generate_case(p, s)``, byte for byte.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from assemblyzoo.envs.wing.large_cell import LargeCellSpec, large_case
+from assemblyzoo.envs.wing.spia_case import LeftoverCase, generate_case
+
+__all__ = ["RUNGS", "Rung", "cell_of", "parse_rung", "rung_case"]
+
+
+@dataclass(frozen=True, slots=True)
+class Rung:
+    """One rung: its name and its cell (``None``: the mock wing, seed B's own cell)."""
+
+    name: str
+    cell: LargeCellSpec | None
+    robots: int
+
+    @property
+    def cell_text(self) -> str:
+        """The cell as ``--cell`` spells it (``mock`` for the mock wing)."""
+        if self.cell is None:
+            return "mock"
+        return f"pairs={self.cell.pairs}" + (f",density={self.cell.density:g}"
+                                             if self.cell.density != 1.0 else "")
+
+
+#: The ladder, smallest first (module docstring; README "Size ladder" has the measured sizes).
+RUNGS: dict[str, Rung] = {
+    "S": Rung("S", None, 4),
+    "M": Rung("M", LargeCellSpec(4), 8),
+    "L": Rung("L", LargeCellSpec(8), 16),
+    "XL": Rung("XL", LargeCellSpec(12), 24),
+}
+
+
+def parse_rung(text: str) -> Rung:
+    """A rung name (``S`` .. ``XL``), ``mock``, or a cell spec ``pairs=P[,density=D]`` (a rung
+    of its own, named by its spec) -> ``Rung``; ``ValueError`` names what is wrong."""
+    key = text.strip()
+    if key.upper() in RUNGS:
+        return RUNGS[key.upper()]
+    if key == "mock":
+        return RUNGS["S"]
+    if "=" not in key:
+        raise ValueError(f"unknown rung {text!r}; choose one of {', '.join(RUNGS)} "
+                         "or a cell pairs=P[,density=D]")
+    spec = LargeCellSpec.parse(key)
+    for rung in RUNGS.values():
+        if rung.cell == spec:
+            return rung
+    return Rung(spec.name, spec, 2 * spec.pairs)
+
+
+def cell_of(rung: Rung | str) -> Rung:
+    """``rung`` as a ``Rung`` (a name or spec is parsed)."""
+    return rung if isinstance(rung, Rung) else parse_rung(rung)
+
+
+def rung_case(rung: Rung | str, profile: str, seed: int) -> LeftoverCase:
+    """The leftover case of failure instance ``seed`` under ``profile`` on ``rung``."""
+    r = cell_of(rung)
+    if r.cell is None:
+        return generate_case(profile, seed)
+    return large_case(r.cell.pairs, r.cell.density, profile, seed)
