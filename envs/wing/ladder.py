@@ -8,10 +8,11 @@ ladder):
 - ``S``: the mock wing itself (seed B's cell, ``spia_case.generate_case``), 4 robots, about
   36 leftover tasks: CP-SAT proves the optimum in seconds;
 - ``M``, ``L``, ``XL``: generated wings (``large_cell``, the mock wing's layout repeated along
-  the span, constant section) of 4, 8 and 12 robot pairs — 8, 16 and 24 robots, about 90, 190
-  and 280 leftover tasks. DECISION (seed B stops at the mock wing): the top rung is the largest
+  the span, constant section) of 4, 8 and 16 robot pairs — 8, 16 and 32 robots, about 90, 190
+  and 390 leftover tasks. DECISION (seed B stops at the mock wing): the top rung is the largest
   repeat of the mock wing's pair on which the one-step rollout still finishes a case in about
-  a minute on one core (README, "Size ladder", gives the measured times).
+  a minute on one core (41-43 s at 16 pairs, 14-17 s at 12; README, "Size ladder", gives the
+  measured times).
 
 A rung's case ``seed`` is drawn as on the mock wing (one Generator, failures then start tools),
 so ``rung_case("S", p, s)`` is ``generate_case(p, s)``, byte for byte.
@@ -49,7 +50,7 @@ RUNGS: dict[str, Rung] = {
     "S": Rung("S", None, 4),
     "M": Rung("M", LargeCellSpec(4), 8),
     "L": Rung("L", LargeCellSpec(8), 16),
-    "XL": Rung("XL", LargeCellSpec(12), 24),
+    "XL": Rung("XL", LargeCellSpec(16), 32),
 }
 
 
