@@ -9,12 +9,11 @@ variables add the tool and reach structure of the case, all computed before any 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.planners.scheduling.metrics import ideal_tool_changes
+from assemblyzoo.planners.scheduling.spia_types import SpiaProblem
 
 EXTENDED: tuple[str, ...] = (
     "n_tasks",
@@ -44,11 +43,12 @@ def extended_feature_names() -> list[str]:
     return list(EXTENDED)
 
 
-def extended_features(problem: Any) -> NDArray[np.float64]:
-    """(len(EXTENDED),) variables of a ``SpiaProblem`` (service_time, tool, ability,
-    current_tool, x, y arrays)."""
-    t = np.asarray(problem.service_time, dtype=np.float64)
-    tool = np.asarray(problem.tool, dtype=np.int64)
+def extended_features(problem: SpiaProblem) -> NDArray[np.float64]:
+    """(len(EXTENDED),) variables of a ``SpiaProblem`` (its cities' service times, tools and
+    centroids, its ability and current tools)."""
+    c = problem.cities
+    t = np.asarray(c.service_time, dtype=np.float64)
+    tool = np.asarray(c.tool, dtype=np.int64)
     able = np.asarray(problem.ability, dtype=bool)  # (R, n)
     cur = np.asarray(problem.current_tool, dtype=np.int64)  # (R,)
     total = float(t.sum())
@@ -70,7 +70,7 @@ def extended_features(problem: Any) -> NDArray[np.float64]:
         float(t[able.sum(axis=0) == 1].sum() / total),
         float(np.mean([np.unique(tool[row]).size for row in able])),
         float(per_tool.max() / total),
-        float(np.std(problem.x)), float(np.std(problem.y)), float(t.mean()),
+        float(np.std(c.x)), float(np.std(c.y)), float(t.mean()),
         float(N_TOOLS - np.unique(cur).size),
         float(ideal_tool_changes(tool, int(able.any(axis=1).sum()))),
     ])

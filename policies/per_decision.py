@@ -147,7 +147,7 @@ class PerDecisionPolicy:
     def play(self, problem: SpiaProblem) -> tuple[SpiaResult, list[int]]:
         """A whole auction under the policy: the schedule and the heuristic of each decision."""
         auction, choices = SpiaAuction(problem), list[int]()
-        limit = 200 * (len(problem.service_time) + 1)
+        limit = 200 * (len(problem.cities) + 1)
         while not auction.done and len(choices) < limit:
             auction, k = self.choose(auction)
             choices.append(k)

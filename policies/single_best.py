@@ -44,15 +44,16 @@ class SingleBest:
     first_case: int | None
     n_cases: int
     mean_efficiencies: tuple[float, ...]
+    rung: str = "S"  # the size-ladder rung of the cases (envs/wing/ladder.py; S: the mock wing)
 
     @staticmethod
     def of(efficiencies: NDArray[np.float64], profile: str, seed: int | None,
-           first_case: int | None) -> SingleBest:
+           first_case: int | None, rung: str = "S") -> SingleBest:
         """The SBS of the efficiency table of the cases (rows: cases, in order)."""
         eff = np.asarray(efficiencies, dtype=np.float64)
         k = best_heuristic(eff)
         return SingleBest(k, profile, seed, first_case, int(eff.shape[0]),
-                          tuple(float(v) for v in eff.mean(axis=0)))
+                          tuple(float(v) for v in eff.mean(axis=0)), rung)
 
     @property
     def mean_efficiency(self) -> float:
@@ -66,7 +67,8 @@ class SingleBest:
         else:
             where = f"cases {self.first_case}..{self.first_case + self.n_cases - 1}"
         seed = "" if self.seed is None else f" of dataset seed {self.seed}"
-        return f"{self.profile} {where}{seed}"
+        rung = "" if self.rung == "S" else f" on rung {self.rung}"
+        return f"{self.profile} {where}{seed}{rung}"
 
     def describe(self) -> str:
         """One line: the id and why (``SBS = id 9: best mean eq. 5.3 efficiency ...``)."""
@@ -77,7 +79,7 @@ class SingleBest:
     def to_dict(self) -> dict[str, Any]:
         return {"heuristic": self.heuristic, "profile": self.profile, "seed": self.seed,
                 "first_case": self.first_case, "n_cases": self.n_cases,
-                "mean_efficiencies": list(self.mean_efficiencies)}
+                "mean_efficiencies": list(self.mean_efficiencies), "rung": self.rung}
 
     @staticmethod
     def from_dict(doc: Any, where: str = "sbs") -> SingleBest:
@@ -85,8 +87,9 @@ class SingleBest:
         if not isinstance(doc, dict):
             raise ValueError(f"{where}: expected an object")
         keys = {"heuristic", "profile", "seed", "first_case", "n_cases", "mean_efficiencies"}
-        if set(doc) != keys:
-            raise ValueError(f"{where}: needs exactly the keys {', '.join(sorted(keys))}")
+        if set(doc) - {"rung"} != keys:  # records before the size ladder have no rung (S)
+            raise ValueError(f"{where}: needs exactly the keys {', '.join(sorted(keys))} "
+                             "(and optionally rung)")
         means = doc["mean_efficiencies"]
         if not isinstance(means, list) or not 0 < len(means) <= N_HEURISTICS or not all(
                 _number(v) for v in means):
@@ -100,8 +103,11 @@ class SingleBest:
                 raise ValueError(f"{where}.{key}: null or an integer >= 0")
         if not isinstance(doc["profile"], str):
             raise ValueError(f"{where}.profile: a string")
+        rung = doc.get("rung", "S")
+        if not isinstance(rung, str) or not rung:
+            raise ValueError(f"{where}.rung: a rung name")
         return SingleBest(doc["heuristic"], doc["profile"], doc["seed"], doc["first_case"],
-                          doc["n_cases"], tuple(float(v) for v in means))
+                          doc["n_cases"], tuple(float(v) for v in means), rung)
 
 
 def _int(v: Any) -> bool:

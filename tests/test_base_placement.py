@@ -76,10 +76,10 @@ def test_market_from_bases__at_nominal_bases_is_the_ch3_market() -> None:
     cell = plan.cell
     nominal = execute_nominal(plan, low_cases(1)[0])
     cities = leftover_cities(plan, nominal.skipped_runs)
-    m = market_from_bases(cities.service_time, cities.x, cities.y, cities.radius, cities.holes,
-                          cell.x, cell.y, mob.nominal_bases(plan),
+    m = market_from_bases(cities.sites, cities.holes, cell.x, cell.y, mob.nominal_bases(plan),
                           np.array([r.reach for r in cell.robots]),
                           np.full(4, nominal.end), cell.beta, cell.separation_threshold)
+    assert m.cities is cities.sites
     assert np.array_equal(m.ability, cities.ability(cell))
     moved = mob.nominal_bases(plan) + [[4.0, 0.0], [0, 0], [0, 0], [0, 0]]
     assert not np.array_equal(mob.ability_from_bases(plan, cities, moved), m.ability)

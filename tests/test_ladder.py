@@ -42,7 +42,8 @@ def test_rung_cases__repeat_in_another_process() -> None:
 
 @pytest.mark.parametrize(("text", "name"), [("S", "S"), ("m", "M"), ("mock", "S"),
                                             ("pairs=8", "L"), ("pairs=16", "XL"),
-                                            ("pairs=3,density=0.5", "wing-p3-d0.5")])
+                                            ("pairs=3,density=0.5", "pairs=3,density=0.5"),
+                                            ("pairs=3,density=1", "pairs=3")])
 def test_parse_rung__by_name_or_cell_spec(text: str, name: str) -> None:
     assert parse_rung(text).name == name
 

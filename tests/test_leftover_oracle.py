@@ -12,6 +12,7 @@ from assemblyzoo.envs.wing.spia_case import (
     efficiency_eq_5_3,
     generate_case,
 )
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.leftover_oracle import (
     OptimumResult,
     leftover_optimum,
@@ -28,8 +29,8 @@ def test_relaxed_bound__hand_built_case_with_a_known_optimum():
     """Robot 0 alone reaches a (100 s, tool 0) and b (100 s, tool 1): 620 s with its change.
     Shared c (300 s, tool 0) and d (50 s, tool 1): c on robot 0 gives 920 s, c and d on robot
     1 give 300 + 50 + 420 = 770 s, c on robot 1 and d on robot 0 give 670 s: the optimum."""
-    p = SpiaProblem(service_time=np.array([100.0, 100.0, 300.0, 50.0]), x=np.zeros(4),
-                    y=np.arange(4.0) * 10, radius=np.zeros(4), tool=np.array([0, 1, 0, 1]),
+    p = SpiaProblem(CitySet.of([100.0, 100.0, 300.0, 50.0], np.zeros(4), np.arange(4.0) * 10,
+                               np.zeros(4), [0, 1, 0, 1]),
                     ability=np.array([[1, 1, 1, 1], [0, 0, 1, 1]], dtype=bool),
                     current_tool=np.array([0, 0]), t0=0.0, threshold=3.0)
     b = relaxed_bound(p)
@@ -54,12 +55,9 @@ def _sub_case(case: LeftoverCase, n: int) -> LeftoverCase:
     """The first ``n`` tasks of ``case``: a small case the oracle proves within a second."""
     keep = np.arange(min(n, len(case.cities)))
     p, c = case.problem, case.cities
-    problem = dataclasses.replace(p, service_time=p.service_time[keep], x=p.x[keep],
-                                  y=p.y[keep], radius=p.radius[keep], tool=p.tool[keep],
-                                  ability=p.ability[:, keep])
-    cities = dataclasses.replace(c, holes=tuple(c.holes[k] for k in keep), x=c.x[keep],
-                                 y=c.y[keep], radius=c.radius[keep],
-                                 service_time=c.service_time[keep], tool=c.tool[keep],
+    sites = c.sites.take(keep)
+    problem = dataclasses.replace(p, cities=sites, ability=p.ability[:, keep])
+    cities = dataclasses.replace(c, holes=tuple(c.holes[k] for k in keep), sites=sites,
                                  owner=c.owner[keep])
     return dataclasses.replace(case, problem=problem, cities=cities)
 
@@ -82,12 +80,12 @@ def _assert_well_formed(p: SpiaProblem, r: OptimumResult) -> None:
         tool = -1
         for i in np.flatnonzero(t.kind == TASK):
             k = int(t.task[i])
-            if tool >= 0 and int(p.tool[k]) != tool:
+            if tool >= 0 and int(p.cities.tool[k]) != tool:
                 assert t.kind[i - 1] == TOOL_CHANGE
                 assert t.end[i - 1] - t.start[i - 1] == pytest.approx(p.tool_change_time)
-            tool = int(p.tool[k])
+            tool = int(p.cities.tool[k])
         assert r.tool_changes[j] == int(np.sum(t.kind == TOOL_CHANGE))
-    assert sorted(drilled) == list(range(len(p.service_time)))
+    assert sorted(drilled) == list(range(len(p.cities)))
     assert r.lower_bound <= r.makespan.max() + 1e-9
     assert r.proven == (r.makespan.max() <= r.lower_bound + 1e-6)
 
@@ -97,8 +95,7 @@ def _assert_well_formed(p: SpiaProblem, r: OptimumResult) -> None:
 #: Without separation d goes to robot 1: max(300 + 100, 300 + 200) = 500 s. With it, a and b
 #: never run together, so 600 s at least, and robot 0: a, c; robot 1: d, wait, b reach it.
 SEPARATION_CASE = SpiaProblem(
-    service_time=np.array([300.0, 300.0, 100.0, 200.0]), x=np.array([0.0, 1.0, 30.0, 60.0]),
-    y=np.zeros(4), radius=np.zeros(4), tool=np.zeros(4, np.int64),
+    CitySet.of([300.0, 300.0, 100.0, 200.0], [0.0, 1.0, 30.0, 60.0], np.zeros(4), np.zeros(4)),
     ability=np.array([[1, 0, 1, 1], [0, 1, 0, 1]], dtype=bool), current_tool=np.array([0, 0]),
     t0=1000.0, threshold=3.0)
 
@@ -120,8 +117,8 @@ def test_leftover_optimum__proves_the_known_optimum_that_separation_raises():
 def test_leftover_optimum__counts_tool_changes_and_the_first_tool_is_free():
     """The relaxed bound's hand-built case (tasks far apart): its optimum is the relaxed one,
     670 s, with robot 0's one change (a, b, d on robot 0 start with tool 0 or 1 freely)."""
-    p = SpiaProblem(service_time=np.array([100.0, 100.0, 300.0, 50.0]), x=np.zeros(4),
-                    y=np.arange(4.0) * 10, radius=np.zeros(4), tool=np.array([0, 1, 0, 1]),
+    p = SpiaProblem(CitySet.of([100.0, 100.0, 300.0, 50.0], np.zeros(4), np.arange(4.0) * 10,
+                               np.zeros(4), [0, 1, 0, 1]),
                     ability=np.array([[1, 1, 1, 1], [0, 0, 1, 1]], dtype=bool),
                     current_tool=np.array([1, 1]), t0=0.0, threshold=3.0)
     r = leftover_optimum(p, time_limit=10.0)
@@ -167,7 +164,7 @@ def test_feasible_ticks__accepts_spia_times_and_rejects_a_conflict():
     assert not feasible_ticks(p, orders, np.array([0, 600, 500, 0]))  # c before a ends
     case = generate_case("ch5-1", 5)
     r = spia(case.problem, 27)
-    ticks = np.zeros(len(case.problem.service_time), np.int64)
+    ticks = np.zeros(len(case.problem.cities), np.int64)
     for t in r.timelines:
         m = t.kind == TASK
         ticks[t.task[m]] = np.round((t.start[m] - case.problem.t0) * 2).astype(np.int64)

@@ -19,6 +19,7 @@ from assemblyzoo.envs.wing.two_stage import (
     leftover_cities,
     nominal_plan,
 )
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.leftover import (
     extended_part_sequences,
     extended_times,
@@ -32,14 +33,14 @@ from tests.conftest import plan_for
 
 
 def _timelines(m, seqs):
-    return [sequence_timeline(float(m.t0[k]), m.service_time[s], m.x[s], m.y[s], m.radius[s],
+    c = m.cities
+    return [sequence_timeline(float(m.t0[k]), c.service_time[s], c.x[s], c.y[s], c.radius[s],
                               np.asarray(s, np.int64)) for k, s in enumerate(seqs)]
 
 
 def _market(t, x, y, r=None, n_rob=4, threshold=3.0):
-    t, x, y = (np.asarray(v, float) for v in (t, x, y))
-    r = np.zeros(len(t)) if r is None else np.asarray(r, float)
-    return Market(t, x, y, r, np.ones((n_rob, len(t)), bool), np.zeros(n_rob), 20.0, threshold)
+    cities = CitySet.of(t, x, y, np.zeros(len(t)) if r is None else r)
+    return Market(cities, np.ones((n_rob, len(cities)), bool), np.zeros(n_rob), 20.0, threshold)
 
 
 def _initial(plan, seed):
@@ -48,8 +49,8 @@ def _initial(plan, seed):
                                                     np.random.default_rng(seed)))
     cities = leftover_cities(plan, nominal.skipped_runs)
     ability = cities.ability(cell)
-    m = Market(cities.service_time, cities.x, cities.y, cities.radius, ability,
-               np.full(cell.n_robots, nominal.end), cell.beta, cell.separation_threshold)
+    m = Market(cities.sites, ability, np.full(cell.n_robots, nominal.end), cell.beta,
+               cell.separation_threshold)
     seqs, stats = initial_leftover_schedule(m, ability, cities.owner, plan.leftover_start_x,
                                             cell.separation_threshold, cities.extended)
     return cities, m, seqs, stats
@@ -109,7 +110,8 @@ def test_initial_leftover_schedule__keeps_a_conflict_free_sequencing_as_written(
     seqs, stats = initial_leftover_schedule(m, m.ability, owner, np.array([0.0, 6.0, 30.0, 36.0]),
                                             3.0)
     assert stats.fallback == 0 and stats.unsafe == 0
-    assert seqs == extended_part_sequences(m.x, m.y, owner, np.array(stats.offsets))
+    assert seqs == extended_part_sequences(m.cities.x, m.cities.y, owner,
+                                           np.array(stats.offsets))
     assert min_separation(_timelines(m, seqs)) >= 3.0
 
 
@@ -136,7 +138,7 @@ def test_nominal_plan__relegates_compact_blocks_of_the_overlap_region_both_pairs
     assert set(owner.tolist()) == {1, 2}  # r_t,1 forward and r_b,2 back over the one band
     assert np.ptp(cell.x[rel]) <= params.overlap_width
     cities = leftover_cities(plan, ())
-    assert len(cities) > 0 and cities.radius.max() < 1.0  # compact relegated cities
+    assert len(cities) > 0 and cities.sites.radius.max() < 1.0  # compact relegated cities
     assert all(len(h) <= params.max_city_holes for h in cities.holes)
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from assemblyzoo.planners.scheduling.city_placement import best_placement, sequence_arrays
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.market import (
     Market,
     MarketStats,
@@ -20,9 +21,8 @@ from assemblyzoo.planners.scheduling.timeline import Timeline
 
 def _market(times, xs, n_rob, beta=20.0, ability=None, ys=None, threshold=3.0):
     n = len(times)
-    return Market(np.array(times, float), np.array(xs, float),
-                  np.zeros(n) if ys is None else np.array(ys, float), np.zeros(n),
-                  np.ones((n_rob, n), bool) if ability is None else np.array(ability),
+    cities = CitySet.of(times, xs, np.zeros(n) if ys is None else ys, np.zeros(n))
+    return Market(cities, np.ones((n_rob, n), bool) if ability is None else np.array(ability),
                   np.zeros(n_rob), beta, threshold)
 
 
@@ -86,8 +86,9 @@ def test_stop_rule_line_32__ends_the_search_when_a_sale_is_not_useful(beta, trie
 def test_market_optimise__balances_without_breaking_separation(seed):
     rng = np.random.default_rng(seed)
     n, n_rob = 24, 4
-    m = Market(rng.uniform(50, 400, n), rng.uniform(0, 28, n), rng.uniform(0, 10, n),
-               rng.uniform(0, 1, n), rng.random((n_rob, n)) < 0.7, np.zeros(n_rob), 20.0, 3.0)
+    cities = CitySet.of(rng.uniform(50, 400, n), rng.uniform(0, 28, n), rng.uniform(0, 10, n),
+                        rng.uniform(0, 1, n))
+    m = Market(cities, rng.random((n_rob, n)) < 0.7, np.zeros(n_rob), 20.0, 3.0)
     owner = np.array([int(np.flatnonzero(np.r_[m.ability[:, c], True])[0]) % n_rob
                       for c in range(n)])
     seqs = [[c for c in range(n) if owner[c] == k] for k in range(n_rob)]

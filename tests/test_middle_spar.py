@@ -68,10 +68,11 @@ def test_leftover_cities__band_is_cut_along_the_spar_with_equal_extended_parts(c
         assert all(able[k, j] for j, k in enumerate(c.owner))
         for i in range(cell.n_pairs):  # condition (iii): t_b,i = t*_t,i within one city
             mine = c.extended & (c.owner // 2 == i)
-            t_b = c.service_time[mine & (c.owner == 2 * i)].sum()
-            t_t = c.service_time[mine & (c.owner == 2 * i + 1)].sum()
-            assert abs(t_b - t_t) <= c.service_time[mine].max()
-            xb, xt = c.x[mine & (c.owner == 2 * i)], c.x[mine & (c.owner == 2 * i + 1)]
+            t, x = c.sites.service_time, c.sites.x
+            t_b = t[mine & (c.owner == 2 * i)].sum()
+            t_t = t[mine & (c.owner == 2 * i + 1)].sum()
+            assert abs(t_b - t_t) <= t[mine].max()
+            xb, xt = x[mine & (c.owner == 2 * i)], x[mine & (c.owner == 2 * i + 1)]
             assert xb.max() <= xt.min() + 1e-9  # the l_t,i part, then the l*_t,i part
         bays = [h for h, r in zip(c.holes, relegated, strict=True) if r]
         assert all(len(np.unique(cell.element[h])) == 1 and len(h) <= 16 for h in bays)

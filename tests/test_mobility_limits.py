@@ -31,10 +31,11 @@ def test_event_decomposition__splits_the_longest_robot_s_work_by_reach() -> None
             d = event_decomposition(state, off)
             k, t_c = mob.next_event(state)
             em = mob.event_market(state, k, t_c)
-            finish = em.market.t0 + [em.market.service_time[list(s)].sum() for s in em.seqs]
+            finish = em.market.t0 + [em.market.cities.service_time[list(s)].sum()
+                                     for s in em.seqs]
             longest = int(np.argmax(finish))
             mine = list(em.seqs[longest])
-            work = em.market.service_time[mine]
+            work = em.market.cities.service_time[mine]
             assert sum(d[key] for key in DECOMPOSITION_KEYS) == pytest.approx(work.sum())
             assert d["idle_s"] == pytest.approx(finish[longest] - t_c)
             # here_* is exactly the work r_i' reaches from where it stands

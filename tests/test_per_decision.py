@@ -71,7 +71,7 @@ def test_per_decision_policy__plays_valid_schedules_and_its_fast_predict_matches
     result, choices = policy.play(p)
     assert result.complete and separation_violations(result.timelines, p.threshold) == 0
     done = sorted(int(t) for tl in result.timelines for t in tl.task[tl.kind == TASK])
-    assert done == list(range(len(p.service_time)))
+    assert done == list(range(len(p.cities)))
     assert all(0 <= k < 32 for k in choices)
 
 

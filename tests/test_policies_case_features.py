@@ -2,23 +2,22 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
+from assemblyzoo.planners.scheduling.spia_types import SpiaProblem
 from assemblyzoo.policies.case_features import extended_feature_names, extended_features
 
 
 def test_extended_features__hand_built_case() -> None:
     # 4 tasks, 2 robots; robot 0 holds tool 0 and reaches tasks 0-2, robot 1 holds tool 2
     # and reaches tasks 2-3
-    problem = SimpleNamespace(
-        service_time=np.array([100.0, 200.0, 300.0, 400.0]),
-        tool=np.array([0, 1, 1, 3]),
+    problem = SpiaProblem(
+        CitySet.of([100.0, 200.0, 300.0, 400.0], [0.0, 2.0, 4.0, 6.0], [1.0, 1.0, 1.0, 1.0],
+                   np.zeros(4), [0, 1, 1, 3]),
         ability=np.array([[1, 1, 1, 0], [0, 0, 1, 1]], dtype=bool),
-        current_tool=np.array([0, 2]),
-        x=np.array([0.0, 2.0, 4.0, 6.0]), y=np.array([1.0, 1.0, 1.0, 1.0]))
+        current_tool=np.array([0, 2]), t0=0.0, threshold=3.0)
     f = dict(zip(extended_feature_names(), extended_features(problem), strict=True))
     assert f["n_tasks"] == 4 and f["total_work"] == 1000.0
     assert f["n_tools_needed"] == 3 and f["n_tools_installed"] == 2
@@ -38,7 +37,6 @@ def test_extended_features__hand_built_case() -> None:
 
 
 def test_extended_features__empty_case_is_all_zero() -> None:
-    problem = SimpleNamespace(service_time=np.zeros(0), tool=np.zeros(0, dtype=int),
-                              ability=np.zeros((4, 0), dtype=bool),
-                              current_tool=np.zeros(4, dtype=int), x=np.zeros(0), y=np.zeros(0))
+    problem = SpiaProblem(CitySet.of([], [], [], []), ability=np.zeros((4, 0), dtype=bool),
+                          current_tool=np.zeros(4, dtype=int), t0=0.0, threshold=3.0)
     assert np.all(extended_features(problem) == 0.0)

@@ -19,7 +19,7 @@ def test_rollout__never_worse_than_its_base_and_a_valid_schedule(seed):
     assert ro.result.complete
     assert separation_violations(ro.result.timelines, p.threshold) == 0
     done = sorted(int(t) for tl in ro.result.timelines for t in tl.task[tl.kind == TASK])
-    assert done == list(range(len(p.service_time)))
+    assert done == list(range(len(p.cities)))
     again = replay(p, ro.choices)  # the choices reproduce the schedule
     assert np.array_equal(again.makespan, ro.result.makespan)
 

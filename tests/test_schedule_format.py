@@ -33,6 +33,7 @@ from assemblyzoo.envs.wing.spia_case import baseline_schedule, case_from_failure
 from assemblyzoo.envs.wing.two_stage import nominal_plan
 from assemblyzoo.envs.wing.types import TOOLS
 from assemblyzoo.errors import CellSchemaError, ScenarioError
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.metrics import tool_switch_efficiency, two_stage_efficiency
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.timeline import TASK, Timeline
@@ -185,7 +186,7 @@ def test_explicit_timelines__a_gap_inside_a_stage_keeps_the_robot_at_its_hole():
     t = Timeline(np.array([10.0, 50.0]), np.array([30.0, 60.0]), np.array([4.0, 5.0]),
                  np.array([1.0, 1.0]), np.zeros(2), np.zeros(2, np.int8), np.array([1, 2]))
     e0 = np.empty(0)
-    cities = Cities((), e0, e0, e0, e0, np.empty(0, np.int64), np.empty(0, np.int64))
+    cities = Cities((), CitySet.of(e0, e0, e0, e0), np.empty(0, np.int64))
     sched = WingSchedule("hand", (t,), cities, np.zeros(1), 100.0, 1.0, 80.0)
     (e,) = explicit_timelines(sched)
     assert e.start.tolist() == [0.0, 10.0, 30.0, 50.0, 60.0]

@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 from assemblyzoo.envs.wing.geometry import wing_cell
 from assemblyzoo.errors import ScenarioError
 from assemblyzoo.planners.scheduling.city_placement import placement_profile
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.offset import offset_constraint_violations
 from assemblyzoo.planners.scheduling.partition import fair_partition
 from assemblyzoo.planners.scheduling.separation import (
@@ -97,10 +98,8 @@ def test_violations__zero_iff_min_separation_at_least_threshold(tls, thr):
 
 class _Cities:
     def __init__(self, rng, n, n_rob):
-        self.service_time = rng.uniform(10, 100, n)
-        self.x = rng.uniform(0, 10, n)
-        self.y = rng.uniform(0, 5, n)
-        self.radius = rng.uniform(0, 1, n)
+        self.cities = CitySet.of(rng.uniform(10, 100, n), rng.uniform(0, 10, n),
+                                 rng.uniform(0, 5, n), rng.uniform(0, 1, n))
         self.t0 = np.full(n_rob, 5.0)
 
 
@@ -115,7 +114,8 @@ def test_placement_kernel__equals_reference_on_whole_schedule(seed):
     for pos in range(len(seqs[1]) + 1):
         trial = [list(s) for s in seqs]
         trial[1].insert(pos, city)
-        tls = [sequence_timeline(5.0, m.service_time[s], m.x[s], m.y[s], m.radius[s],
+        c = m.cities
+        tls = [sequence_timeline(5.0, c.service_time[s], c.x[s], c.y[s], c.radius[s],
                                  np.array(s)) for s in trial]
         # only buyer pairs are compared: the others did not change
         ref = min(min_separation_reference([tls[1], tls[k]]) for k in (0, 2))

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.heuristics import ALL_HEURISTICS, Heuristic
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.spia import (
@@ -21,8 +22,9 @@ from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT, Ti
 def problem(tasks, ability, current_tool, threshold=3.0):
     """tasks: (x, y, duration, tool) rows; ability: robots x tasks."""
     t = np.array(tasks, dtype=float)
-    return SpiaProblem(service_time=t[:, 2], x=t[:, 0], y=t[:, 1], radius=np.zeros(len(t)),
-                       tool=t[:, 3].astype(np.int64), ability=np.array(ability, dtype=bool),
+    cities = CitySet(service_time=t[:, 2], x=t[:, 0], y=t[:, 1], radius=np.zeros(len(t)),
+                     tool=t[:, 3].astype(np.int64))
+    return SpiaProblem(cities=cities, ability=np.array(ability, dtype=bool),
                        current_tool=np.array(current_tool), t0=0.0, threshold=threshold)
 
 

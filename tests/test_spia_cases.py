@@ -13,6 +13,7 @@ from assemblyzoo.envs.wing.spia_case import (
     efficiency_eq_5_3,
     generate_case,
 )
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.separation import separation_violations
 from assemblyzoo.planners.scheduling.spia import SpiaProblem, spia
 from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE
@@ -26,11 +27,11 @@ def _check(case, timelines, tool_changes, jumps=None):
     p = case.problem
     assert separation_violations(timelines, p.threshold) == 0
     done = sorted(int(t) for tl in timelines for t in tl.task[tl.kind == TASK])
-    assert done == list(range(len(p.service_time)))
+    assert done == list(range(len(p.cities)))
     holes = sorted(int(h) for t in done for h in case.cities.holes[t])
     assert len(holes) == len(set(holes)) == sum(len(h) for h in case.cities.holes)
     for j, tl in enumerate(timelines):
-        tools = [int(p.tool[t]) for k, t in zip(tl.kind, tl.task, strict=True) if k == TASK]
+        tools = [int(p.cities.tool[t]) for k, t in zip(tl.kind, tl.task, strict=True) if k == TASK]
         switches = sum(a != b for a, b in zip(tools, tools[1:], strict=False))
         assert int(np.sum(tl.kind == TOOL_CHANGE)) == tool_changes[j]
         assert tool_changes[j] >= switches  # every change of tool between tasks is counted
@@ -65,16 +66,15 @@ def test_baseline__drills_every_leftover_hole_once_and_keeps_separation(seed):
 
 def test_generate_case__same_seed_same_case():
     a, b = generate_case("ch5-2", 9), generate_case("ch5-2", 9)
-    assert np.array_equal(a.problem.x, b.problem.x)
+    assert np.array_equal(a.problem.cities.x, b.problem.cities.x)
     assert np.array_equal(a.failure_durations, b.failure_durations)
-    assert not np.array_equal(generate_case("ch5-2", 10).problem.x, a.problem.x) or \
-        len(a.problem.x) == 0
+    assert not np.array_equal(generate_case("ch5-2", 10).problem.cities.x, a.problem.cities.x) or \
+        len(a.problem.cities.x) == 0
 
 
 def test_features__by_hand():
-    p = SpiaProblem(service_time=np.array([100.0, 50.0, 30.0]), x=np.array([0.0, 3.0, 0.0]),
-                    y=np.array([0.0, 0.0, 4.0]), radius=np.zeros(3),
-                    tool=np.array([0, 0, 1]),
+    p = SpiaProblem(CitySet.of([100.0, 50.0, 30.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0],
+                               np.zeros(3), [0, 0, 1]),
                     ability=np.array([[1, 1, 0], [0, 1, 1]], dtype=bool),
                     current_tool=np.array([0, 1]), t0=1000.0, threshold=3.0)
     case = LeftoverCase(p, None, np.array([400.0, 600.0]), np.array([2.0, 6.0]), 3600.0,

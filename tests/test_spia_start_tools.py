@@ -31,7 +31,8 @@ def digest(case: spia_case.LeftoverCase) -> str:
     """A digest of every array and number of a case (its problem, cities and failures)."""
     h = hashlib.sha256()
     p = case.problem
-    for a in (p.service_time, p.x, p.y, p.radius, p.tool, p.ability, p.current_tool,
+    c = p.cities
+    for a in (c.service_time, c.x, c.y, c.radius, c.tool, p.ability, p.current_tool,
               np.array([p.t0, p.threshold, p.tool_change_time]), *case.cities.holes,
               case.cities.owner, case.failure_durations, case.failure_x,
               np.array([case.nominal_end])):
@@ -89,8 +90,8 @@ def test_start_tools__every_rule_sees_the_same_failures_and_tasks():
     ref = generate_case("ch5-1", 3, start_tool="last-hole")
     for rule in START_TOOL_RULES:
         case = generate_case("ch5-1", 3, start_tool=rule)
-        assert np.array_equal(case.problem.x, ref.problem.x)
-        assert np.array_equal(case.problem.tool, ref.problem.tool)
+        assert np.array_equal(case.problem.cities.x, ref.problem.cities.x)
+        assert np.array_equal(case.problem.cities.tool, ref.problem.cities.tool)
         assert np.array_equal(case.failure_durations, ref.failure_durations)
         assert baseline_schedule(case).efficiency == baseline_schedule(ref).efficiency
 
@@ -133,7 +134,7 @@ def test_relegation__ch5_setting_is_pinned_and_the_baseline_uses_the_cases_plan(
     on = generate_case("ch5-1", 4, relegation="on")
     assert off.plan_params == ch5_plan_params("off") and on.plan_params == ch5_plan_params("on")
     assert not plan_for(1, "work", off.plan_params).relegated.any()
-    assert len(on.problem.x) > len(off.problem.x)  # the relegated blocks are tasks too
+    assert len(on.problem.cities) > len(off.problem.cities)  # the relegated blocks are tasks too
     for case in (on, off):
         ref = baseline_schedule(case, plan_for(1, "work", case.plan_params))
         assert baseline_schedule(case).efficiency == ref.efficiency

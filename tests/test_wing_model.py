@@ -125,7 +125,7 @@ def test_tool_layouts__one_tool_per_city_and_all_four_tools(layout):
         case = generate_case("ch5-2", seed, tool_layout=layout)
         assert case.tool_layout == layout
         tool_of_hole = dict(zip(cell.hole_id.tolist(), cell.tool.tolist(), strict=True))
-        for holes, tool in zip(case.cities.holes, case.problem.tool, strict=True):
+        for holes, tool in zip(case.cities.holes, case.problem.cities.tool, strict=True):
             assert {tool_of_hole[int(cell.hole_id[h])] for h in holes} == {int(tool)}
 
 

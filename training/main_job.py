@@ -171,7 +171,7 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
         panels.append((f"{label}: efficiency "
                        f"{100 * efficiency_eq_5_3(case, r.makespan, r.tool_changes):.1f} %, "
                        f"{int(r.tool_changes.sum())} tool changes", r.timelines))
-    fig.gantt(plan_for(case.coa, case.tool_layout).cell, panels, case.problem.tool,
+    fig.gantt(plan_for(case.coa, case.tool_layout).cell, panels, case.problem.cities.tool,
               case.problem.t0, figures / "per_decision_gantt.png")
     return {"profiles": profiles, "gantt_profile": args.profile}
 

@@ -62,7 +62,7 @@ def play(model: Any, case: Any) -> tuple[Any, list[int]]:
 
     core = AuctionCore.for_case(case)
     choices: list[int] = []
-    limit = 200 * (len(case.problem.service_time) + 1)
+    limit = 200 * (len(case.problem.cities) + 1)
     while not core.done and len(choices) < limit:
         j = core.bidder()
         action, _ = model.predict(core.observation(j), deterministic=True,

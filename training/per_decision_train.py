@@ -30,9 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo import __version__
-from assemblyzoo.envs.wing.spia_case import generate_case
+from assemblyzoo.envs.wing.ladder import parse_rung, rung_case
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
-from assemblyzoo.policies.origin import MOCK_RUNG, PolicyOrigin
+from assemblyzoo.policies.origin import PolicyOrigin
 from assemblyzoo.policies.per_decision import (
     MODEL_FEATURES,
     DecisionRows,
@@ -76,10 +76,14 @@ class PerDecisionTrainArgs:
     """DAgger iterations (the first rolls in with the expert)"""
     chunk: int = 10
     """cases per task and per part file"""
+    rung: str = "S"
+    """the size-ladder rung of the cases (``envs/wing/ladder.py``; S: the mock wing)"""
 
     def __post_init__(self) -> None:
         if self.profile not in PROFILES:
             raise ValueError(f"profile must be one of {PROFILES}, got {self.profile!r}")
+        if parse_rung(self.rung).name != self.rung:
+            raise ValueError(f"rung {self.rung!r}: give it as {parse_rung(self.rung).name!r}")
         for name, low in (("cases", 1), ("iterations", 1), ("chunk", 1), ("first_case", 0)):
             if getattr(self, name) < low:
                 raise ValueError(f"{name} must be >= {low}, got {getattr(self, name)}")
@@ -90,21 +94,22 @@ class PerDecisionTrainArgs:
                 "package_version": __version__, **asdict(self)}
 
 
-def heuristic_efficiencies(task: tuple[str, int, int, int]) -> Parts:
+def heuristic_efficiencies(task: tuple[str, int, int, int, str]) -> Parts:
     """Eq. 5.3 efficiency of every fixed heuristic on cases LO..HI-1: ``eff`` (HI-LO, 32)
     (``training/single_best.case_efficiencies``, the SBS's one source)."""
     return case_efficiencies(task)
 
 
-def label_chunk(task: tuple[str, int, int, int, int],
+def label_chunk(task: tuple[str, int, int, int, str, int],
                 policy_doc: dict[str, Any] | None = None) -> Parts:
-    """``collect``'s rows of cases LO..HI-1, rolled in by the expert or ``policy_doc``'s policy:
-    ``x`` (n, 54), ``y`` (n,) regret (h), ``sizes`` (decisions,), ``case_rows`` (HI-LO,)."""
-    profile, seed, lo, hi, sbs = task
+    """``collect``'s rows of cases LO..HI-1 of (profile, seed, LO, HI, rung, SBS), rolled in by
+    the expert or ``policy_doc``'s policy: ``x`` (n, 54), ``y`` (n,) regret (h), ``sizes``
+    (decisions,), ``case_rows`` (HI-LO,)."""
+    profile, seed, lo, hi, rung, sbs = task
     policy = None if policy_doc is None else PerDecisionPolicy.from_dict(policy_doc)
     chooser = None if policy is None else (  # ``dagger``'s roll-in chooser
         lambda state, opts, feats: int(np.argmin(policy.predict(feats))))
-    problems = [generate_case(profile, case_seed(seed, c)).problem for c in range(lo, hi)]
+    problems = [rung_case(rung, profile, case_seed(seed, c)).problem for c in range(lo, hi)]
     process, rows = spia_process(problems, base=sbs), DecisionRows()
     per_case = [collect(process, [i], rows, chooser) for i in range(len(problems))]
     x = np.vstack(rows.x) if rows.x else np.empty((0, len(MODEL_FEATURES)))
@@ -158,7 +163,7 @@ def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
 
 def origin_of(args: PerDecisionTrainArgs, sbs: SingleBest) -> PolicyOrigin:
     """The policy file's provenance: the training cases of ``args``, their SBS, this code."""
-    return PolicyOrigin(args.profile, MOCK_RUNG, args.seed, args.first_case, args.cases, sbs,
+    return PolicyOrigin(args.profile, args.rung, args.seed, args.first_case, args.cases, sbs,
                         package=provenance())
 
 
@@ -176,7 +181,7 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
     done, of cases * (iterations + 1); ``on_iteration(it, policy, rows)`` after each DAgger
     iteration's fit (``dagger``'s ``progress``: the learning curve of ``bench per-decision``)."""
     t0 = time.perf_counter()
-    generate_case(args.profile, case_seed(args.seed, args.first_case))  # forks inherit the plan
+    rung_case(args.rung, args.profile, case_seed(args.seed, args.first_case))  # forks inherit it
     backend = backend or LocalBackend(1)
     parts, identity = (None if out_dir is None else Path(out_dir)), args.identity()
     if parts is not None:
@@ -185,7 +190,7 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
               for lo in range(args.first_case, args.first_case + args.cases, args.chunk)]
     reused, recomputed, tick = [0], [], progress or (lambda n: None)
 
-    def stage(name: str, fn: Callable[[Any], Parts], tail: tuple[int, ...],
+    def stage(name: str, fn: Callable[[Any], Parts], tail: tuple[str | int, ...],
               extra: dict[str, Any]) -> list[Parts]:
         done: dict[int, Parts] = {}
         meta = {"run": identity, "stage": name, **extra}
@@ -210,8 +215,8 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
             tick(hi - lo)
         return [done[lo] for lo, _ in bounds]  # case order, never completion order
 
-    eff = np.vstack([a["eff"] for a in stage("sbs", heuristic_efficiencies, (), {})])
-    best = SingleBest.of(eff, args.profile, args.seed, args.first_case)
+    eff = np.vstack([a["eff"] for a in stage("sbs", heuristic_efficiencies, (args.rung,), {})])
+    best = SingleBest.of(eff, args.profile, args.seed, args.first_case, args.rung)
     sbs = best.heuristic
     policy, xs, ys, added = PerDecisionPolicy(base=sbs), [], [], []
     policy.origin = origin_of(args, best)
@@ -219,7 +224,8 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         doc = None if it == 0 else policy.to_dict()
         digest = doc and hashlib.sha256(json.dumps(PerDecisionPolicy.model_part(doc),
                                                    sort_keys=True).encode()).hexdigest()
-        chunks = stage(f"it{it}", functools.partial(label_chunk, policy_doc=doc), (sbs,),
+        chunks = stage(f"it{it}", functools.partial(label_chunk, policy_doc=doc),
+                       (args.rung, sbs),
                        {"sbs": sbs, "policy": digest})
         xs += [a["x"] for a in chunks]
         ys += [a["y"] for a in chunks]
@@ -235,7 +241,7 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         os.replace(out.with_name(out.name + ".tmp"), out)
     summary = {"out": None if out is None else str(out), "profile": args.profile,
                "cases": args.cases, "first_case": args.first_case, "seed": args.seed,
-               "sbs_heuristic": sbs, "sbs": best.to_dict(), "rung": MOCK_RUNG,
+               "sbs_heuristic": sbs, "sbs": best.to_dict(), "rung": args.rung,
                "rows": int(sum(added)), "rows_per_iteration": added,
                "seconds": time.perf_counter() - t0,
                "backend": getattr(backend, "describe", lambda: {"backend": backend.name})(),

@@ -93,7 +93,7 @@ def _measure(task: SizeTask) -> dict[str, Any]:
         rows.append({
             "two_stage_ms": two_ms, "spia_ms": spia_ms,
             "two_stage_efficiency": two.efficiency,
-            "leftover_tasks": int(len(case.problem.service_time)),
+            "leftover_tasks": int(len(case.problem.cities)),
             "violations": int(separation_violations(two.timelines, cell.separation_threshold)
                               + separation_violations(res.timelines, case.problem.threshold)),
         })

@@ -259,3 +259,14 @@ def check_env_id(env_id: str) -> str:
         return env_id
     known = [*GYMNASIUM_ENVS, *(m.removeprefix("assemblyzoo.envs.") for m in PETTINGZOO_ENVS)]
     raise UsageError(f"--env: unknown env {env_id!r}", hint=f"choose one of {', '.join(known)}")
+
+
+def rung_arg(text: str) -> str:
+    """argparse type of ``--rung``: a size-ladder rung (``S``, ``M``, ``L``, ``XL``) or a cell
+    ``pairs=P[,density=D]`` -> the rung's name (docs/wing-cell.md#size-ladder)."""
+    from assemblyzoo.envs.wing.ladder import parse_rung
+
+    try:
+        return parse_rung(text).name
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--cell ")) from None

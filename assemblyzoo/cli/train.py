@@ -15,6 +15,7 @@ from assemblyzoo.cli.common import (
     non_negative_int,
     positive_int,
     refuse_option,
+    rung_arg,
     seed_int,
 )
 
@@ -54,6 +55,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="index of the first training case; keep the held-out cases 0..N-1 of "
                         "`bench per-decision` out")
     q.add_argument("--seed", type=seed_int, default=0, help="dataset seed")
+    q.add_argument("--rung", type=rung_arg, default="S", metavar="S|M|L|XL|pairs=P",
+                   help="size-ladder rung of the training cases (or a generated wing "
+                        "pairs=P[,density=D]; default S, the mock wing)")
     q.add_argument("--iterations", type=positive_int, default=3, help="DAgger iterations")
     q.add_argument("--out", required=True,
                    help="the policy file to write (JSON); finished parts wait in OUT.parts/")
@@ -171,7 +175,7 @@ def _train_per_decision(args: argparse.Namespace) -> int:
     _check_per_decision_options(args)
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.cases,
                                first_case=args.first_case, seed=args.seed,
-                               iterations=args.iterations, chunk=args.chunk)
+                               iterations=args.iterations, chunk=args.chunk, rung=args.rung)
     parts = parts_folder(args.out)
     backend = open_backend(args, args.workers)
     try:
@@ -231,7 +235,7 @@ def _check_per_decision_options(args: argparse.Namespace) -> None:
 def _train_rl_per_decision(args: argparse.Namespace, policy: Any, sbs: int) -> dict:
     """MaskablePPO on the same training cases, warm-started from ``policy``; saved to
     ``--rl-out`` with the policy's origin in the zip (``training/sb3_files.py``)."""
-    from assemblyzoo.envs.wing.spia_case import generate_case
+    from assemblyzoo.envs.wing.ladder import rung_case
     from assemblyzoo.training.datasets.spia_dataset import case_seed
     from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs, train
     from assemblyzoo.training.sb3_files import write_origin
@@ -240,7 +244,8 @@ def _train_rl_per_decision(args: argparse.Namespace, policy: Any, sbs: int) -> d
     steps = args.rl_steps or RL_STEPS
     model, _, summary = train(PerDecisionRLArgs(profile=args.profile, steps=steps,
                                                 seed=args.seed), seeds, policy,
-                              [generate_case(args.profile, s) for s in seeds], base=sbs)
+                              [rung_case(args.rung, args.profile, s) for s in seeds],
+                              base=sbs)
     model.save(args.rl_out)
     write_origin(args.rl_out, "wing_auction_v0", policy.origin)
     return {**summary, "out": args.rl_out}

@@ -87,7 +87,7 @@ class AuctionCore:
         """Robot k's view (see the env docstring for the layout); all entries >= 0."""
         a, p = self.auction, self.case.problem
         r = a.robots[k]
-        n = max(1, len(p.service_time))
+        n = max(1, len(p.cities))
         sizes = np.zeros(N_TOOLS)
         overlap = np.zeros(N_TOOLS)
         for t in range(N_TOOLS):
@@ -184,8 +184,8 @@ class AuctionCore:
 
     def current_targets(self) -> list[tuple[float, float] | None]:
         """Each robot's latest task centroid (ft), None if it has none yet (for rendering)."""
-        p, out = self.case.problem, []
+        c, out = self.case.problem.cities, []
         for r in self.auction.robots:
             tasks = [t for k, t in zip(r.kind, r.task, strict=True) if k == 0]
-            out.append((float(p.x[tasks[-1]]), float(p.y[tasks[-1]])) if tasks else None)
+            out.append((float(c.x[tasks[-1]]), float(c.y[tasks[-1]])) if tasks else None)
         return out

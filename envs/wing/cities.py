@@ -7,7 +7,8 @@ on two different ribs or spars are split into two cities": a skipped run is spli
 structural member (a rib, or a spar: ``structural_members``) changes, where the tool changes
 (a city needs one tool, seed B §5.5.1) and into at most ``max_city_holes`` holes
 (docs/wing-cell.md#cities; seed B reports cities of 2 to 16 holes). Its centroid is the mean of
-its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3).
+its holes, its ``radius`` the largest centroid-to-hole distance (§3.3.3). The arrays the
+schedulers read are one ``CitySet`` (planners/scheduling/city_set.py), ``Cities.sites``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.types import WingCell
+from assemblyzoo.planners.scheduling.city_set import CitySet
 
 #: a spar bay's element name: its spar, then ``_b`` and the bay number (geometry.element_names)
 _BAY = re.compile(r"^(?P<member>.+)_b\d+$")
@@ -26,14 +28,11 @@ _BAY = re.compile(r"^(?P<member>.+)_b\d+$")
 
 @dataclass(frozen=True, slots=True)
 class Cities:
-    """Leftover cities of one case; hole indices refer to the cell's hole arrays."""
+    """Leftover cities of one case: the schedulers' arrays (``sites``) and what only the wing
+    knows of them; hole indices refer to the cell's hole arrays."""
 
     holes: tuple[NDArray[np.int64], ...]  # per city, indices into the cell's holes
-    x: NDArray[np.float64]  # (n_c,) ft, centroid
-    y: NDArray[np.float64]  # (n_c,) ft
-    radius: NDArray[np.float64]  # (n_c,) ft, hole extent
-    service_time: NDArray[np.float64]  # (n_c,) s
-    tool: NDArray[np.int64]  # (n_c,) the one tool of the city's holes
+    sites: CitySet  # (n_c,) service time, centroid, hole extent and tool of each city
     owner: NDArray[np.int64]  # (n_c,) robot of the initial leftover schedule
     # (n_c,) city of its owner's extended part, serviced first (seed B §3.3.1); None: none is
     extended: NDArray[np.bool_] | None = None
@@ -92,13 +91,16 @@ def make_cities(cell: WingCell, runs: list[tuple[int, NDArray[np.int64]]],
     y = np.array([cell.y[h].mean() for h in holes])
     radius = np.array([np.hypot(cell.x[h] - cx, cell.y[h] - cy).max()
                        for h, cx, cy in zip(holes, x, y, strict=True)])
-    return Cities(
-        holes=tuple(holes),
+    sites = CitySet(
+        service_time=np.array([cell.service_time[h].sum() for h in holes]).reshape(-1),
         x=x.reshape(-1),
         y=y.reshape(-1),
         radius=radius.reshape(-1),
-        service_time=np.array([cell.service_time[h].sum() for h in holes]).reshape(-1),
         tool=np.array([cell.tool[h[0]] for h in holes], dtype=np.int64).reshape(-1),
+    )
+    return Cities(
+        holes=tuple(holes),
+        sites=sites,
         owner=np.array(owner, dtype=np.int64).reshape(-1),
         extended=None if extended is None else np.array(first, dtype=bool).reshape(-1),
     )

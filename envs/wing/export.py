@@ -109,11 +109,11 @@ def _tasks(plan: NominalPlan, sched: WingSchedule) -> list[dict[str, Any]]:
               "service_time": float(cell.service_time[i]), "tool": TOOLS[cell.tool[i]],
               "holes": [int(h)]} for i, h in enumerate(cell.hole_id)
              if not plan.relegated[i]]
-    c = sched.cities
+    c, s = sched.cities, sched.cities.sites
     for j, holes in enumerate(c.holes):
-        tasks.append({"id": CITY_ID_BASE + j, "x": float(c.x[j]), "y": float(c.y[j]),
-                      "radius": float(c.radius[j]), "service_time": float(c.service_time[j]),
-                      "tool": TOOLS[c.tool[j]], "holes": [int(cell.hole_id[h]) for h in holes]})
+        tasks.append({"id": CITY_ID_BASE + j, "x": float(s.x[j]), "y": float(s.y[j]),
+                      "radius": float(s.radius[j]), "service_time": float(s.service_time[j]),
+                      "tool": TOOLS[s.tool[j]], "holes": [int(cell.hole_id[h]) for h in holes]})
     return tasks
 
 

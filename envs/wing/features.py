@@ -29,17 +29,18 @@ __all__ = ["FEATURES", "characteristic_variables"]
 def characteristic_variables(case: LeftoverCase) -> NDArray[np.float64]:
     """(7,) the Table 5.3 variables of ``case``, in ``FEATURES`` order."""
     p = case.problem
+    c = p.cities
     overlap = p.overlap.astype(float)
-    tools = np.unique(p.tool)
-    if len(p.service_time):
-        per_tool_time = np.array([p.service_time[p.tool == t].sum() for t in tools])
-        per_tool_overlap = np.array([overlap[p.tool == t].mean() for t in tools])
+    tools = np.unique(c.tool)
+    if len(c):
+        per_tool_time = np.array([c.service_time[c.tool == t].sum() for t in tools])
+        per_tool_overlap = np.array([overlap[c.tool == t].mean() for t in tools])
     else:
         per_tool_time = per_tool_overlap = np.zeros(1)
-    n = len(p.x)
+    n = len(c)
     if n >= 2:
         i, j = np.triu_indices(n, 1)
-        mean_dist = float(np.hypot(p.x[i] - p.x[j], p.y[i] - p.y[j]).mean())
+        mean_dist = float(np.hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]).mean())
     else:
         mean_dist = 0.0
     n_robots = p.n_robots

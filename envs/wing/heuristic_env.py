@@ -125,10 +125,11 @@ class WingHeuristicEnv(gymnasium.Env):
 
     def _last_tasks(self, k: int) -> list[tuple[float, float] | None]:
         p = self.case.problem
+        c = p.cities
         out: list[tuple[float, float] | None] = []
         for tl in spia(p, k).timelines:
             tasks = tl.task[tl.kind == 0]
-            out.append((float(p.x[tasks[-1]]), float(p.y[tasks[-1]])) if len(tasks) else None)
+            out.append((float(c.x[tasks[-1]]), float(c.y[tasks[-1]])) if len(tasks) else None)
         return out
 
     def action_masks(self) -> np.ndarray:
@@ -163,5 +164,5 @@ class WingHeuristicEnv(gymnasium.Env):
                                                 self._scene)
             return image
         p = self._case.problem
-        return (f"wing heuristic bandit: {len(p.service_time)} tasks, tools "
-                f"{sorted(set(p.tool.tolist()))}, last {self._last}")
+        return (f"wing heuristic bandit: {len(p.cities)} tasks, tools "
+                f"{sorted(set(p.cities.tool.tolist()))}, last {self._last}")

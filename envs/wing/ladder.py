@@ -55,8 +55,9 @@ RUNGS: dict[str, Rung] = {
 
 
 def parse_rung(text: str) -> Rung:
-    """A rung name (``S`` .. ``XL``), ``mock``, or a cell spec ``pairs=P[,density=D]`` (a rung
-    of its own, named by its spec) -> ``Rung``; ``ValueError`` names what is wrong."""
+    """A rung name (``S`` .. ``XL``), ``mock``, or a cell spec ``pairs=P[,density=D]`` (the
+    named rung of that cell, else a rung of its own named by its spec, ``pairs=3,density=0.5``,
+    which this function reads back) -> ``Rung``; ``ValueError`` names what is wrong."""
     key = text.strip()
     if key.upper() in RUNGS:
         return RUNGS[key.upper()]
@@ -69,7 +70,8 @@ def parse_rung(text: str) -> Rung:
     for rung in RUNGS.values():
         if rung.cell == spec:
             return rung
-    return Rung(spec.name, spec, 2 * spec.pairs)
+    own = Rung("", spec, 2 * spec.pairs)
+    return Rung(own.cell_text, spec, own.robots)
 
 
 def cell_of(rung: Rung | str) -> Rung:

@@ -45,6 +45,7 @@ from assemblyzoo.planners.scheduling.base_placement import (
     makespan_lower_bound,
     placement_search,
 )
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.deconflict import deconflict_with_fixed
 from assemblyzoo.planners.scheduling.leftover import initial_leftover_schedule
 from assemblyzoo.planners.scheduling.market import Market, market_optimise
@@ -96,7 +97,7 @@ class LeftoverState:
         for k, (seq, st) in enumerate(zip(self.seqs, self.starts, strict=True)):
             mine = [p.end for p in self.committed if p.robot == k]
             base = max([self.nominal.end, *mine])
-            out[k] = st[-1] + self.cities.service_time[seq[-1]] if seq else base
+            out[k] = st[-1] + self.cities.sites.service_time[seq[-1]] if seq else base
         return out
 
 
@@ -108,10 +109,9 @@ def cities_of_holes(cell_x: NDArray[np.float64], cell_y: NDArray[np.float64],
     y = np.array([cell_y[h].mean() for h in holes], dtype=np.float64).reshape(-1)
     r = np.array([np.hypot(cell_x[h] - cx, cell_y[h] - cy).max()
                   for h, cx, cy in zip(holes, x, y, strict=True)]).reshape(-1)
-    return Cities(tuple(holes), x, y, r,
-                  np.array([cell_t[h].sum() for h in holes], dtype=np.float64).reshape(-1),
-                  np.array([cell_tool[h[0]] for h in holes], dtype=np.int64).reshape(-1),
-                  np.array(owner, dtype=np.int64).reshape(-1))
+    sites = CitySet(np.array([cell_t[h].sum() for h in holes], dtype=np.float64).reshape(-1),
+                    x, y, r, np.array([cell_tool[h[0]] for h in holes], dtype=np.int64).reshape(-1))
+    return Cities(tuple(holes), sites, np.array(owner, dtype=np.int64).reshape(-1))
 
 
 def nominal_bases(plan: NominalPlan) -> NDArray[np.float64]:
@@ -146,12 +146,13 @@ def timed_sequences(cities: Cities, seqs: list[list[int]], t0: NDArray[np.float6
                     fixed: list[Piece], threshold: float) -> tuple[NDArray[np.float64], ...]:
     """Per robot, start (s) of each city of ``seqs`` with the execution-time wait gaps that
     keep separation against each other and against the ``fixed`` committed pieces."""
+    sites = cities.sites
     flat = np.array([c for s in seqs for c in s], dtype=np.int64)
     ptr = np.cumsum([0] + [len(s) for s in seqs]).astype(np.int64)
     f = np.array([[p.start, p.end, p.x, p.y, p.radius] for p in fixed]).reshape(-1, 5)
     start = deconflict_with_fixed(
-        np.asarray(t0, np.float64), ptr, cities.service_time[flat], cities.x[flat],
-        cities.y[flat], cities.radius[flat], *(np.ascontiguousarray(f[:, i]) for i in range(5)),
+        np.asarray(t0, np.float64), ptr, sites.service_time[flat], sites.x[flat],
+        sites.y[flat], sites.radius[flat], *(np.ascontiguousarray(f[:, i]) for i in range(5)),
         np.array([p.robot for p in fixed], dtype=np.int64), threshold)
     return tuple(start[ptr[k]:ptr[k + 1]] for k in range(len(seqs)))
 
@@ -162,8 +163,7 @@ def _initial(plan: NominalPlan, nominal: NominalExecution, cities: Cities,
     count); reads the ability entry by entry only."""
     cell = plan.cell
     thr = cell.separation_threshold
-    market = Market(cities.service_time, cities.x, cities.y, cities.radius, ability,
-                    np.full(cell.n_robots, nominal.end), cell.beta, thr)
+    market = Market(cities.sites, ability, np.full(cell.n_robots, nominal.end), cell.beta, thr)
     owner = _reassign_owners(ability, cities.owner)
     seqs, init = initial_leftover_schedule(market, ability, owner, plan.leftover_start_x, thr,
                                            cities.extended)
@@ -176,8 +176,7 @@ def _leftover_from_ability(plan: NominalPlan, nominal: NominalExecution, cities:
     cell = plan.cell
     thr = cell.separation_threshold
     t0 = np.full(cell.n_robots, nominal.end)
-    market = Market(cities.service_time, cities.x, cities.y, cities.radius, ability, t0,
-                    cell.beta, thr)
+    market = Market(cities.sites, ability, t0, cell.beta, thr)
     seqs, unsafe = (initial or _initial)(plan, nominal, cities, ability)
     seqs, mstats = market_optimise(market, [list(s) for s in seqs])
     starts = timed_sequences(cities, seqs, t0, [], thr)
@@ -202,7 +201,7 @@ def efficiency_upper_bound(plan: NominalPlan, nominal: NominalExecution, cities:
                            ability: NDArray[np.bool_]) -> float:
     """Eq. 3.4 with the longest leftover schedule at its lower bound (no schedule beats it)."""
     cell = plan.cell
-    lb = makespan_lower_bound(ability, cities.service_time)
+    lb = makespan_lower_bound(ability, cities.sites.service_time)
     return two_stage_efficiency(cell.total_service_time, nominal.repair_time,
                                 np.full(cell.n_robots, nominal.end + lb))
 
@@ -231,7 +230,7 @@ def placement_case(plan: NominalPlan, failures: FailureInstance,
         finish = nominal_finish.copy()
         for k, (seq, st) in enumerate(zip(seqs, starts, strict=True)):
             if seq:
-                finish[k] = max(finish[k], st[-1] + cities.service_time[seq[-1]])
+                finish[k] = max(finish[k], st[-1] + cities.sites.service_time[seq[-1]])
         return two_stage_efficiency(plan.cell.total_service_time, nominal.repair_time, finish)
 
     if search is placement_search:
@@ -247,16 +246,16 @@ def placement_case(plan: NominalPlan, failures: FailureInstance,
 def schedule_of(state: LeftoverState, method: str = "citysplit") -> WingSchedule:
     """The whole two-stage schedule of ``state`` (eq. 3.4), every leftover piece a task."""
     plan, cities = state.plan, state.cities
-    cell = plan.cell
+    cell, sites = plan.cell, cities.sites
     pieces = list(state.committed)
     for k, (seq, st) in enumerate(zip(state.seqs, state.starts, strict=True)):
         for c, s in zip(seq, st, strict=True):
-            pieces.append(Piece(k, cities.holes[c], float(s), float(s + cities.service_time[c]),
-                                float(cities.x[c]), float(cities.y[c]), float(cities.radius[c])))
+            pieces.append(Piece(k, cities.holes[c], float(s), float(s + sites.service_time[c]),
+                                float(sites.x[c]), float(sites.y[c]), float(sites.radius[c])))
     final = cities_of_holes(cell.x, cell.y, cell.service_time, cell.tool,
                             [p.holes for p in pieces], [p.robot for p in pieces])
     for i, p in enumerate(pieces):  # each interval keeps the disc it was scheduled with
-        final.x[i], final.y[i], final.radius[i] = p.x, p.y, p.radius
+        final.sites.x[i], final.sites.y[i], final.sites.radius[i] = p.x, p.y, p.radius
     timelines = []
     for k in range(cell.n_robots):
         mine = sorted((p.start, i) for i, p in enumerate(pieces) if p.robot == k)

@@ -266,7 +266,7 @@ def in_band(cell: WingCell, relegated: NDArray[np.bool_], cities: Cities,
     robots of their owner's pair reach."""
     pair = cities.owner // 2
     c = np.arange(len(pair))
-    near = np.abs(cities.y - band_line(cell, relegated, cities.x)) <= width / 2
+    near = np.abs(cities.sites.y - band_line(cell, relegated, cities.sites.x)) <= width / 2
     return from_band | (near & able[2 * pair, c] & able[2 * pair + 1, c])
 
 
@@ -326,10 +326,11 @@ def band_owners(cell: WingCell, plan_pair: NDArray[np.int64], cities: Cities,
     no cut keeps the pieces in reach. ``plan_pair`` is each city's pair in the nominal plan
     (its extended partition's)."""
     idx = np.flatnonzero(band)
-    idx = idx[np.lexsort((cities.y[idx], cities.x[idx]))]
-    t = cities.service_time[idx]
+    sites = cities.sites
+    idx = idx[np.lexsort((sites.y[idx], sites.x[idx]))]
+    t = sites.service_time[idx]
     base = np.zeros(cell.n_robots)
-    np.add.at(base, cities.owner[~band], cities.service_time[~band])
+    np.add.at(base, cities.owner[~band], sites.service_time[~band])
     if split == "balanced":
         got = balanced_owners(base, t, able[:, idx])
     elif split == "pairs":

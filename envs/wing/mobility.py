@@ -99,6 +99,7 @@ def event_market(state: LeftoverState, robot: int, t_c: float, base_x: float | N
     reach_fn = state.reach_fn if reach_fn is None else reach_fn
     cell = state.plan.cell
     cities = state.cities
+    sites = cities.sites
     committed = list(state.committed)
     holes: list[NDArray[np.int64]] = []
     owner: list[int] = []
@@ -110,14 +111,14 @@ def event_market(state: LeftoverState, robot: int, t_c: float, base_x: float | N
         for p in cut.done:
             c = seq[p]
             committed.append(Piece(k, cities.holes[c], float(st[p]),
-                                   float(st[p] + cities.service_time[c]), float(cities.x[c]),
-                                   float(cities.y[c]), float(cities.radius[c])))
+                                   float(st[p] + sites.service_time[c]), float(sites.x[c]),
+                                   float(sites.y[c]), float(sites.radius[c])))
         if cut.cut_position >= 0:
             c = seq[cut.cut_position]
             h = cities.holes[c]
             committed.append(Piece(k, h[:cut.holes_done], float(st[cut.cut_position]),
-                                   cut.cut_end, float(cities.x[c]), float(cities.y[c]),
-                                   float(cities.radius[c])))
+                                   cut.cut_end, float(sites.x[c]), float(sites.y[c]),
+                                   float(sites.radius[c])))
             holes.append(h[cut.holes_done:])
             owner.append(k)
             geometry.append(None)
@@ -134,12 +135,12 @@ def event_market(state: LeftoverState, robot: int, t_c: float, base_x: float | N
         bases[robot, 0] = base_x
         t0[robot] += abs(base_x - before) / rail_speed
     new = cities_of_holes(cell.x, cell.y, cell.service_time, cell.tool, holes, owner)
+    fresh = new.sites  # arrays just built here, not shared with any caller
     for i, g in enumerate(geometry):  # pending cities keep their arrays exactly
         if g is not None:
-            new.x[i], new.y[i], new.radius[i] = cities.x[g], cities.y[g], cities.radius[g]
+            fresh.x[i], fresh.y[i], fresh.radius[i] = sites.x[g], sites.y[g], sites.radius[g]
     ability = ability_from_bases(state.plan, new, bases, reach_fn)
-    market = Market(new.service_time, new.x, new.y, new.radius, ability, t0, cell.beta,
-                    cell.separation_threshold)
+    market = Market(new.sites, ability, t0, cell.beta, cell.separation_threshold)
     seqs = tuple(tuple(i for i in range(len(new)) if owner[i] == k)
                  for k in range(cell.n_robots))
     return EventMarket(market, new, seqs, tuple(committed), bases, before)

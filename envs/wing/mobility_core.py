@@ -126,7 +126,7 @@ class MobilityCore:
         st, p = self.state, self.params
         span = max(abs(self.offsets()).max(), 1e-9)
         dx = (st.bases[:, 0] - nominal_bases(st.plan)[:, 0]) / span
-        work = np.array([st.cities.service_time[list(s)].sum() for s in st.seqs])
+        work = np.array([st.cities.sites.service_time[list(s)].sum() for s in st.seqs])
         share = work / work.sum() if work.sum() > 0 else work
         k = p.robots[j]
         vec = np.r_[float(j in self.actors()), float(self.starting), dx[k],
@@ -180,7 +180,7 @@ class MobilityCore:
         lines = [f"wing_mobility_v0 {profile} COA {coa}: {phase}, efficiency "
                  f"{self.efficiency():.4f}"]
         for k, r in enumerate(st.plan.cell.robots):
-            work = st.cities.service_time[list(st.seqs[k])].sum()
+            work = st.cities.sites.service_time[list(st.seqs[k])].sum()
             mark = " <- first to finish" if not self.starting and self.event and \
                 self.event[0] == k else ""
             lines.append(f"  {r.name}: base x {st.bases[k, 0]:6.2f} ft, remaining "

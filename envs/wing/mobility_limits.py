@@ -44,7 +44,7 @@ def _buyer_class(em: EventMarket, buyer: int, seller: int, city: int) -> str:
     if not m.ability[buyer, city]:
         return "unreachable"
     u = utilities(m, seqs)
-    m_lj = m.beta * u[seller] + m.service_time[city] / m.service_time.max()
+    m_lj = m.beta * u[seller] + m.cities.service_time[city] / m.cities.service_time.max()
     trial = [list(s) for s in seqs]
     trial[seller] = [c for c in seqs[seller] if c != city]
     bought = [list(s) for s in trial]
@@ -75,7 +75,8 @@ def event_decomposition(state: LeftoverState, offsets: NDArray[np.float64] | Non
     offsets = candidate_offsets() if offsets is None else offsets
     here = float(state.bases[k, 0])
     em = event_market(state, k, t_c, None, rail_speed)
-    finish = em.market.t0 + np.array([em.market.service_time[list(s)].sum() for s in em.seqs])
+    work = em.market.cities.service_time
+    finish = em.market.t0 + np.array([work[list(s)].sum() for s in em.seqs])
     longest = int(np.argmax(finish))
     others = [event_market(state, k, t_c, x, rail_speed)
               for x in rail_candidates(state, k, offsets, rail_limits).tolist()
@@ -87,7 +88,7 @@ def event_decomposition(state: LeftoverState, offsets: NDArray[np.float64] | Non
             best = max([_buyer_class(o, k, longest, city) for o in others] or ["unreachable"],
                        key=CLASSES.index)
             key = "unreachable" if best == "unreachable" else "moved_" + best
-        out[key] = float(out[key]) + float(em.market.service_time[city])
+        out[key] = float(out[key]) + float(work[city])
     out["relation"] = relation(k, longest)
     out["idle_s"] = float(finish[longest] - t_c)
     return out

@@ -116,16 +116,16 @@ def explicit_timelines(sched: WingSchedule) -> tuple[Timeline, ...]:
 def _city_timeline(cities: Cities, seq: list[int], start: NDArray[np.float64], t0: float
                    ) -> Timeline:
     """Task intervals of ``seq`` at ``start`` with pulled-out waits filling the gaps."""
-    s = np.asarray(seq, dtype=np.int64)
-    end = start + cities.service_time[s]
+    c, s = cities.sites, np.asarray(seq, dtype=np.int64)
+    end = start + c.service_time[s]
     prev = np.r_[t0, end[:-1]]
     gap = start > prev + 1e-9
     k = int(gap.sum())
     nan = np.full(k, np.nan)
     st = np.r_[start, prev[gap]]
     o = np.argsort(st, kind="stable")
-    return Timeline(st[o], np.r_[end, start[gap]][o], np.r_[cities.x[s], nan][o],
-                    np.r_[cities.y[s], nan][o], np.r_[cities.radius[s], np.zeros(k)][o],
+    return Timeline(st[o], np.r_[end, start[gap]][o], np.r_[c.x[s], nan][o],
+                    np.r_[c.y[s], nan][o], np.r_[c.radius[s], np.zeros(k)][o],
                     np.r_[np.full(len(s), TASK, np.int8), np.full(k, WAIT, np.int8)][o],
                     np.r_[CITY_ID_BASE + s, np.full(k, -1)][o].astype(np.int64))
 
@@ -147,9 +147,8 @@ def run_two_stage(plan: NominalPlan, failures: FailureInstance, optimise: bool =
     cities = leftover_cities(plan, nominal.skipped_runs)
     ability = cities.ability(cell)
     t0 = np.full(cell.n_robots, nominal.end)
-    market = Market(cities.service_time, cities.x, cities.y, cities.radius, ability, t0,
-                    cell.beta, cell.separation_threshold, plan.params.margin_test,
-                    plan.params.clearance, cell.d_ee)
+    market = Market(cities.sites, ability, t0, cell.beta, cell.separation_threshold,
+                    plan.params.margin_test, plan.params.clearance, cell.d_ee)
     seqs, init = initial_leftover_schedule(market, ability, cities.owner, plan.leftover_start_x,
                                            cell.separation_threshold, cities.extended)
     stats: dict[str, float] = {"cities": len(cities), "initial_unsafe": init.unsafe,
@@ -169,10 +168,11 @@ def run_two_stage(plan: NominalPlan, failures: FailureInstance, optimise: bool =
 def _deconflicted(cities: Cities, seqs: list[list[int]], t_l: float, threshold: float
                   ) -> list[Timeline]:
     """Execution-time wait gaps (planners/scheduling/deconflict.py) on the city sequences."""
+    sites = cities.sites
     flat = np.array([c for s in seqs for c in s], dtype=np.int64)
     ptr = np.cumsum([0] + [len(s) for s in seqs]).astype(np.int64)
-    start = deconflict_sequences(np.full(len(seqs), t_l), ptr, cities.service_time[flat],
-                                 cities.x[flat], cities.y[flat], cities.radius[flat], threshold)
+    start = deconflict_sequences(np.full(len(seqs), t_l), ptr, sites.service_time[flat],
+                                 sites.x[flat], sites.y[flat], sites.radius[flat], threshold)
     return [_city_timeline(cities, s, start[ptr[k]:ptr[k + 1]], t_l) for k, s in enumerate(seqs)]
 
 
@@ -242,7 +242,7 @@ def run_greedy(plan: NominalPlan, failures: FailureInstance) -> WingSchedule:
         nominal.append(Timeline(*(getattr(merged, f)[o] for f in Timeline.__slots__)))
     t_l = max(t.finish for t in nominal)
     cities = leftover_cities(plan, tuple(runs))
-    left_orders = []
+    sites, left_orders = cities.sites, []
     for k in range(cell.n_robots):
         mine = np.flatnonzero(cities.owner == k)
         if len(mine) == 0:
@@ -251,15 +251,15 @@ def run_greedy(plan: NominalPlan, failures: FailureInstance) -> WingSchedule:
         last = nominal[k].task[nominal[k].kind == TASK]
         lx, ly = (cell.x[np.searchsorted(cell.hole_id, last[-1])],
                   cell.y[np.searchsorted(cell.hole_id, last[-1])]) if len(last) else (0.0, 0.0)
-        first = int(np.argmin(np.hypot(cities.x[mine] - lx, cities.y[mine] - ly)))
-        left_orders.append(mine[nearest_neighbour_order(cities.x[mine], cities.y[mine], first)])
+        first = int(np.argmin(np.hypot(sites.x[mine] - lx, sites.y[mine] - ly)))
+        left_orders.append(mine[nearest_neighbour_order(sites.x[mine], sites.y[mine], first)])
     l_starts, l_events = _simulate(np.full(cell.n_robots, t_l), left_orders,
-                                   cities.service_time, cities.x, cities.y, cities.radius, None,
+                                   sites.service_time, sites.x, sites.y, sites.radius, None,
                                    thr)
     leftover = []
     for k, (order, st) in enumerate(zip(left_orders, l_starts, strict=True)):
-        task = Timeline(st, st + cities.service_time[order], cities.x[order], cities.y[order],
-                        cities.radius[order], np.zeros(len(order), np.int8),
+        task = Timeline(st, st + sites.service_time[order], sites.x[order], sites.y[order],
+                        sites.radius[order], np.zeros(len(order), np.int8),
                         CITY_ID_BASE + order)
         merged = Timeline.concat([task, _events_timeline(l_events, k)])
         o = np.argsort(merged.start, kind="stable")
@@ -413,7 +413,7 @@ def leftover_figures(plan: NominalPlan, sched: WingSchedule, tool_change_time: f
                       for t in sched.timelines)
         tool_model = makespan
     else:
-        changes = tool_switches([c.tool[np.asarray(s, np.int64)] for s in seqs])
+        changes = tool_switches([c.sites.tool[np.asarray(s, np.int64)] for s in seqs])
         timed = timed_with_tool_changes(c, seqs, t_l, tool_change_time,
                                         plan.cell.separation_threshold)
         tool_model = max([0.0] + [t.finish - t_l for t in timed if len(t)])

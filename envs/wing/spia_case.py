@@ -100,7 +100,7 @@ class LeftoverCase:
     """One frozen, seeded tool-typed leftover case."""
 
     problem: SpiaProblem
-    cities: Cities  # the tasks, with their holes (indices into the cell's holes)
+    cities: Cities  # the tasks with their holes; ``problem.cities`` is ``cities.sites``
     failure_durations: NDArray[np.float64]  # (n_f,) s, every repair of the nominal stage
     failure_x: NDArray[np.float64]  # (n_f,) ft, centroid x of the holes each failure skipped
     nominal_end: float  # s
@@ -182,8 +182,7 @@ def case_from_failures(plan: NominalPlan, failures: FailureInstance, profile: st
     durations = np.concatenate([(t.end - t.start)[t.kind == REPAIR] for t in nominal.timelines])
     fx = np.array([cell.x[run].mean() for _, run in nominal.skipped_runs if len(run)])
     problem = SpiaProblem(
-        service_time=cities.service_time, x=cities.x, y=cities.y, radius=cities.radius,
-        tool=cities.tool, ability=cities.ability(cell), current_tool=current,
+        cities=cities.sites, ability=cities.ability(cell), current_tool=current,
         t0=nominal.end, threshold=cell.rho * cell.d_ee, tool_change_time=TOOL_CHANGE_TIME)
     coa = int(cell.name[8:]) if cell.name.startswith("wing-coa") else 0
     return (LeftoverCase(problem, cities, durations, fx, nominal.end, profile, int(seed), coa,
@@ -194,9 +193,9 @@ def efficiency_eq_5_3(case: LeftoverCase, makespan: NDArray[np.float64],
                       tool_changes: NDArray[np.int64]) -> float:
     """Seed B eq. 5.3 with each robot's leftover makespan (s) and tool-change count."""
     p = case.problem
-    n_ideal = ideal_tool_changes(p.tool, int(p.ability.any(axis=1).sum()))
+    n_ideal = ideal_tool_changes(p.cities.tool, int(p.ability.any(axis=1).sum()))
     busy = np.asarray(makespan, float) - p.tool_change_time * np.asarray(tool_changes)
-    return tool_switch_efficiency(p.service_time, p.tool_change_time, n_ideal, busy,
+    return tool_switch_efficiency(p.cities.service_time, p.tool_change_time, n_ideal, busy,
                                   tool_changes)
 
 
@@ -216,7 +215,7 @@ def timed_with_tool_changes(cities: Cities, seqs: list[list[int]], t0: float,
     execution-time wait gaps that keep ``threshold`` ft of separation
     (``planners/scheduling/deconflict.py``). Table 5.4's baseline is timed so, and the
     schedule file re-times a leftover stage without tools so (``schedule.leftover_figures``)."""
-    c = cities
+    c = cities.sites
     items: list[list[tuple[int, int]]] = []  # (kind, task) per robot
     for seq in seqs:
         tool, row = (int(c.tool[seq[0]]) if seq else -1), []  # the first tool is free
@@ -264,9 +263,8 @@ def baseline_schedule(case: LeftoverCase, plan: NominalPlan | None = None) -> Ba
         plan = plan_for(case.coa, case.tool_layout, case.plan_params)
     cell, p, c = plan.cell, case.problem, case.cities
     t0 = np.full(cell.n_robots, p.t0)
-    market = Market(c.service_time, c.x, c.y, c.radius, p.ability, t0, cell.beta,
-                    cell.separation_threshold, plan.params.margin_test, plan.params.clearance,
-                    cell.d_ee)
+    market = Market(c.sites, p.ability, t0, cell.beta, cell.separation_threshold,
+                    plan.params.margin_test, plan.params.clearance, cell.d_ee)
     seqs, _ = initial_leftover_schedule(market, p.ability, c.owner, plan.leftover_start_x,
                                         cell.separation_threshold, c.extended)
     seqs, _ = market_optimise(market, seqs)

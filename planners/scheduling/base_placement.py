@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.market import Market
 
 #: seed B §4.5.1: 1.5 in increments at 15 % scale = 10 in = 10/12 ft full scale.
@@ -79,16 +80,15 @@ def city_ability(holes_ability: NDArray[np.bool_], city_holes: tuple[NDArray[np.
     return out
 
 
-def market_from_bases(service_time: NDArray[np.float64], x: NDArray[np.float64],
-                      y: NDArray[np.float64], radius: NDArray[np.float64],
-                      city_holes: tuple[NDArray[np.int64], ...], hole_x: NDArray[np.float64],
-                      hole_y: NDArray[np.float64], bases: NDArray[np.float64],
-                      reach: NDArray[np.float64], t0: NDArray[np.float64], beta: float,
-                      threshold: float, reach_fn: ReachFn | None = None) -> Market:
-    """Seed B §4.4: the Alg. 1 market of these cities with A built from the robot bases."""
+def market_from_bases(cities: CitySet, city_holes: tuple[NDArray[np.int64], ...],
+                      hole_x: NDArray[np.float64], hole_y: NDArray[np.float64],
+                      bases: NDArray[np.float64], reach: NDArray[np.float64],
+                      t0: NDArray[np.float64], beta: float, threshold: float,
+                      reach_fn: ReachFn | None = None) -> Market:
+    """Seed B §4.4: the Alg. 1 market of ``cities`` with A built from the robot bases;
+    ``city_holes[j]`` indexes city j's holes in ``hole_x`` / ``hole_y`` (ft)."""
     ability = city_ability(hole_ability(bases, reach, hole_x, hole_y, reach_fn), city_holes)
-    return Market(service_time, x, y, radius, ability, np.asarray(t0, dtype=np.float64),
-                  beta, threshold)
+    return Market(cities, ability, np.asarray(t0, dtype=np.float64), beta, threshold)
 
 
 def makespan_lower_bound(ability: NDArray[np.bool_], service_time: NDArray[np.float64]

@@ -15,21 +15,16 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.separation import pair_min_separation
 
 
 class CitySchedule(Protocol):
-    """What placement needs of a market: city arrays and each robot's start time (read-only,
+    """What placement needs of a market: the cities and each robot's start time (read-only,
     so a frozen ``Market`` satisfies it)."""
 
     @property
-    def service_time(self) -> NDArray[np.float64]: ...
-    @property
-    def x(self) -> NDArray[np.float64]: ...
-    @property
-    def y(self) -> NDArray[np.float64]: ...
-    @property
-    def radius(self) -> NDArray[np.float64]: ...
+    def cities(self) -> CitySet: ...
     @property
     def t0(self) -> NDArray[np.float64]: ...
 
@@ -79,9 +74,9 @@ def placement_separations(t0: float, bt: NDArray[np.float64], bx: NDArray[np.flo
 def sequence_arrays(m: CitySchedule, seq: list[int], t0: float
                     ) -> tuple[NDArray[np.float64], ...]:
     """(start, end, x, y, radius) of a back-to-back city sequence starting at ``t0``."""
-    s = np.asarray(seq, dtype=np.int64)
-    end = t0 + np.cumsum(m.service_time[s])
-    return end - m.service_time[s], end, m.x[s], m.y[s], m.radius[s]
+    c, s = m.cities, np.asarray(seq, dtype=np.int64)
+    end = t0 + np.cumsum(c.service_time[s])
+    return end - c.service_time[s], end, c.x[s], c.y[s], c.radius[s]
 
 
 def placement_profile(m: CitySchedule, seqs: list[list[int]], buyer: int, city: int,
@@ -96,10 +91,10 @@ def placement_profile(m: CitySchedule, seqs: list[list[int]], buyer: int, city: 
     ptr = np.cumsum([0] + [len(arrays[k][0]) for k in others]).astype(np.int64)
     cat = [np.concatenate([arrays[k][f] for k in others]) if others else np.empty(0)
            for f in range(5)]
-    s = np.asarray(seqs[buyer], dtype=np.int64)
-    w = placement_separations(float(m.t0[buyer]), m.service_time[s], m.x[s], m.y[s],
-                              m.radius[s], float(m.service_time[city]), float(m.x[city]),
-                              float(m.y[city]), float(m.radius[city]), *cat, ptr)
+    c, s = m.cities, np.asarray(seqs[buyer], dtype=np.int64)
+    w = placement_separations(float(m.t0[buyer]), c.service_time[s], c.x[s], c.y[s],
+                              c.radius[s], float(c.service_time[city]), float(c.x[city]),
+                              float(c.y[city]), float(c.radius[city]), *cat, ptr)
     if seller is not None and seller != buyer:
         for k in others:
             if k != seller:

@@ -174,23 +174,24 @@ def choose_offsets(m: CitySchedule, owner: NDArray[np.int64], start_x: NDArray[n
                    ) -> tuple[NDArray[np.float64], float]:
     """The leftover offsets x_s,i (ft) and the minimum separation (ft) of the back-to-back
     §3.3.1 sequences they give (see module docstring)."""
+    cs = m.cities
     n_pairs = len(start_x) // 2
     offsets = np.array([start_x[2 * i + 1] for i in range(n_pairs)], dtype=float)
-    seqs = extended_part_sequences(m.x, m.y, owner, offsets, first)
+    seqs = extended_part_sequences(cs.x, cs.y, owner, offsets, first)
     arrays = [sequence_arrays(m, s, float(m.t0[k])) for k, s in enumerate(seqs)]
     gray = np.ones(len(owner), bool) if first is None else ~first
     for _ in range(N_SEARCH_PASSES):
         for i in range(n_pairs):
             top = 2 * i + 1
             best: tuple[tuple[float, ...], float, tuple[NDArray[np.float64], ...]] | None = None
-            for xs in np.unique(np.r_[m.x[(owner == top) & gray], start_x[top]]):
+            for xs in np.unique(np.r_[cs.x[(owner == top) & gray], start_x[top]]):
                 trial = offsets.copy()
                 trial[i] = xs
-                seq = extended_part_sequences(m.x, m.y, np.where(owner == top, 1, -1),
+                seq = extended_part_sequences(cs.x, cs.y, np.where(owner == top, 1, -1),
                                               trial[i:i + 1], first)[1]
                 arrays[top] = sequence_arrays(m, seq, float(m.t0[top]))
-                ok = offset_conditions(m.service_time, m.x, owner, trial, threshold, first)
-                t = extended_times(m.service_time, m.x, owner, trial, first)
+                ok = offset_conditions(cs.service_time, cs.x, owner, trial, threshold, first)
+                t = extended_times(cs.service_time, cs.x, owner, trial, first)
                 met = int(ok[i].sum()) + (int(ok[i - 1, 2]) if i else 0)
                 sep = _separation(arrays, [top])
                 key = (float(sep >= threshold - 1e-9), float(met), sep,
@@ -216,19 +217,20 @@ def initial_leftover_schedule(m: CitySchedule, ability: NDArray[np.bool_],
     """
     n_robots = len(start_x)
     stats = LeftoverStats()
-    if len(m.x) == 0:
+    cs = m.cities
+    if len(cs) == 0:
         return [[] for _ in range(n_robots)], stats
     if n_robots % 2:
-        seqs = axial_sequences(m.x, m.y, owner, start_x)
+        seqs = axial_sequences(cs.x, cs.y, owner, start_x)
     else:
         offsets, sep = choose_offsets(m, owner, start_x, threshold, first)
-        seqs = extended_part_sequences(m.x, m.y, owner, offsets, first)
-        ok = offset_conditions(m.service_time, m.x, owner, offsets, threshold, first)
+        seqs = extended_part_sequences(cs.x, cs.y, owner, offsets, first)
+        ok = offset_conditions(cs.service_time, cs.x, owner, offsets, threshold, first)
         stats.offsets = tuple(float(v) for v in offsets)
         stats.conditions = (int(ok[:, 0].sum()), int(ok[:, 1].sum()), int(ok[:-1, 2].sum()))
         stats.min_separation = sep
         stats.extended_time = tuple(float(v) for v in
-                                    extended_times(m.service_time, m.x, owner, offsets, first))
+                                    extended_times(cs.service_time, cs.x, owner, offsets, first))
         if sep >= threshold - 1e-9:
             return seqs, stats
     stats.fallback = 1
@@ -263,12 +265,14 @@ def _conflict_free(c: int, t: float, k: int, m: CitySchedule, com: NDArray[np.fl
                    n_com: int, threshold: float) -> bool:
     """City ``c`` served by robot ``k`` over [t, t + t_c) keeps ``threshold`` from every
     committed interval of the other robots (rows of ``com``: robot, start, end, x, y, radius)."""
+    cs = m.cities
     rows = com[:n_com]
-    end = t + float(m.service_time[c])
+    end = t + float(cs.service_time[c])
     near = (rows[:, 0] != k) & (rows[:, 1] < end - OVERLAP_EPS) & (t < rows[:, 2] - OVERLAP_EPS)
     if not near.any():
         return True
-    d = np.hypot(rows[near, 3] - m.x[c], rows[near, 4] - m.y[c]) - rows[near, 5] - m.radius[c]
+    d = (np.hypot(rows[near, 3] - cs.x[c], rows[near, 4] - cs.y[c]) - rows[near, 5]
+         - cs.radius[c])
     return bool(d.min() >= threshold - 1e-9)
 
 
@@ -277,6 +281,7 @@ def _repair(m: CitySchedule, ability: NDArray[np.bool_], order: list[list[int]],
     """List-scheduling repair of the module docstring: identical to ``order`` when that is
     conflict free, otherwise the first city of a robot's order that keeps separation."""
     n_robots = len(order)
+    cs = m.cities
     pending = [list(o) for o in order]
     hops = dict.fromkeys((c for o in order for c in o), 0)
     seqs: list[list[int]] = [[] for _ in range(n_robots)]
@@ -320,10 +325,10 @@ def _repair(m: CitySchedule, ability: NDArray[np.bool_], order: list[list[int]],
                     stats.reassigned += 1
                 else:
                     unsafe.append(c)
-        com[n_com] = (k, t, t + m.service_time[c], m.x[c], m.y[c], m.radius[c])
+        com[n_com] = (k, t, t + cs.service_time[c], cs.x[c], cs.y[c], cs.radius[c])
         n_com += 1
         seqs[k].append(c)
-        free[k] = t + m.service_time[c]
+        free[k] = t + cs.service_time[c]
     for _ in range(N_SEARCH_PASSES):  # last resort: Alg. 1's placement rule for what is left
         if not unsafe:
             break

@@ -68,13 +68,14 @@ def relaxed_bound(problem: SpiaProblem, time_limit: float = 10.0, workers: int =
                   ) -> RelaxedBound:
     """Optimal reach-feasible assignment with tool changes counted, separation ignored."""
     p = problem
-    n, n_robots = len(p.service_time), p.n_robots
+    cs = p.cities
+    n, n_robots = len(cs.service_time), p.n_robots
     if n == 0:
         return RelaxedBound(0.0, 0.0, True, np.empty(0, np.int64), np.zeros(n_robots, np.int64))
     if not p.ability.any(axis=0).all():
         raise ValueError("some task is reached by no robot: the case has no schedule")
-    dur = [to_ticks(v) for v in p.service_time]
-    tools = sorted({int(t) for t in p.tool})
+    dur = [to_ticks(v) for v in cs.service_time]
+    tools = sorted({int(t) for t in cs.tool})
     tc = to_ticks(p.tool_change_time)
     model = cp_model.CpModel()
     x = {(k, j): model.new_bool_var(f"x_{k}_{j}") for k in range(n) for j in range(n_robots)
@@ -87,7 +88,7 @@ def relaxed_bound(problem: SpiaProblem, time_limit: float = 10.0, workers: int =
     for j in range(n_robots):
         used_any = model.new_bool_var(f"any_{j}")
         for t in tools:
-            mine = [x[k, j] for k in range(n) if (k, j) in x and int(p.tool[k]) == t]
+            mine = [x[k, j] for k in range(n) if (k, j) in x and int(cs.tool[k]) == t]
             if not mine:
                 continue
             u = model.new_bool_var(f"u_{j}_{t}")
@@ -124,13 +125,14 @@ def relaxed_bound(problem: SpiaProblem, time_limit: float = 10.0, workers: int =
 def _loads(p: SpiaProblem, assignment: NDArray[np.int64]
            ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Each robot's exact load (s) and tool changes under ``assignment``."""
+    cs = p.cities
     loads = np.zeros(p.n_robots)
     changes = np.zeros(p.n_robots, dtype=np.int64)
     for j in range(p.n_robots):
         mine = assignment == j
-        n_tools = len(np.unique(p.tool[mine]))
+        n_tools = len(np.unique(cs.tool[mine]))
         changes[j] = max(0, n_tools - 1)
-        loads[j] = float(p.service_time[mine].sum()) + p.tool_change_time * changes[j]
+        loads[j] = float(cs.service_time[mine].sum()) + p.tool_change_time * changes[j]
     return loads, changes
 
 
@@ -186,11 +188,12 @@ def assignment_orders(problem: SpiaProblem, assignment: NDArray[np.int64]) -> li
     """Orders that drill each robot's assigned tasks tool by tool (its installed tool first,
     then ascending), by (x, y) within a tool: one tool change per further tool."""
     p = problem
+    cs = p.cities
     orders = []
     for j in range(p.n_robots):
         mine = np.flatnonzero(assignment == j)
-        first = p.tool[mine] != p.current_tool[j]
-        o = np.lexsort((p.y[mine], p.x[mine], p.tool[mine], first))
+        first = cs.tool[mine] != p.current_tool[j]
+        o = np.lexsort((cs.y[mine], cs.x[mine], cs.tool[mine], first))
         orders.append([int(k) for k in mine[o]])
     return orders
 
@@ -227,14 +230,15 @@ def leftover_optimum(problem: SpiaProblem, time_limit: float = 30.0, workers: in
     clock = time.perf_counter()
     deadline = clock + float(time_limit)
     p = problem
-    n, n_rob = len(p.service_time), p.n_robots
+    cs = p.cities
+    n, n_rob = len(cs.service_time), p.n_robots
     if n == 0:
         return OptimumResult(tuple(Timeline.empty() for _ in range(n_rob)), np.zeros(n_rob),
                              np.zeros(n_rob, np.int64), 0.0, True, 0.0, math.nan, "relaxed", 0,
                              0.0)
     relaxed = relaxed_bound(p, time_limit=min(10.0, time_limit / 3), workers=workers)
     lb = max(math.ceil(relaxed.lower_bound * TICKS_PER_S - 1e-6),
-             max(to_ticks(v) for v in p.service_time))
+             max(to_ticks(v) for v in cs.service_time))
     orders = assignment_orders(p, relaxed.assignment)
     starts, best = timed_orders(p, orders)
     found_by, probes, hint_ms = "relaxed", 0, math.nan
@@ -289,6 +293,7 @@ def _timed_hint(p: SpiaProblem, hint: Sequence[Timeline] | Sequence[Sequence[int
     """The hint's orders and start ticks, and its makespan (ticks): its own times when it is a
     schedule (``Timeline``s) that keeps the model's rules in ticks, else (or if better) its
     orders run as early as separation allows (``timed_orders``)."""
+    cs = p.cities
     timelines = [h for h in hint if isinstance(h, Timeline)]
     if timelines and len(timelines) != len(hint):
         raise ValueError("a hint is either one Timeline or one task order per robot, not both")
@@ -296,11 +301,11 @@ def _timed_hint(p: SpiaProblem, hint: Sequence[Timeline] | Sequence[Sequence[int
               [[int(k) for k in o] for o in hint if not isinstance(o, Timeline)])
     starts, ms = timed_orders(p, orders)
     if timelines:
-        own = np.zeros(len(p.service_time), dtype=np.int64)
+        own = np.zeros(len(cs.service_time), dtype=np.int64)
         for t in timelines:
             m = t.kind == TASK
             own[t.task[m]] = np.round((t.start[m] - p.t0) * TICKS_PER_S).astype(np.int64)
-        own_ms = int(max(own[k] + to_ticks(p.service_time[k]) for o in orders for k in o))
+        own_ms = int(max(own[k] + to_ticks(cs.service_time[k]) for o in orders for k in o))
         if own_ms < ms and feasible_ticks(p, orders, own):
             starts, ms = own, own_ms
     return orders, starts, ms
@@ -330,11 +335,12 @@ def _left_shift(p: SpiaProblem, orders: list[list[int]], ticks: NDArray[np.int64
 
     Processing tasks by (start, end, place on the robot) follows every such edge forward, so
     one pass is the longest path."""
-    n = len(p.service_time)
+    cs = p.cities
+    n = len(cs.service_time)
     robot, place = np.zeros(n, np.int64), np.zeros(n, np.int64)
     for j, o in enumerate(orders):
         robot[o], place[o] = j, np.arange(len(o))
-    dur = np.array([to_ticks(v) for v in p.service_time], dtype=np.int64)
+    dur = np.array([to_ticks(v) for v in cs.service_time], dtype=np.int64)
     conflict = conflicts(p)
     key = sorted(range(n), key=lambda k: (ticks[k], ticks[k] + dur[k], place[k], robot[k], k))
     rank = np.empty(n, np.int64)
@@ -345,9 +351,9 @@ def _left_shift(p: SpiaProblem, orders: list[list[int]], ticks: NDArray[np.int64
         t = 0.0
         if k in prev:
             q = prev[k]
-            t = start[q] + p.service_time[q] + p.tool_change_time * (p.tool[q] != p.tool[k])
+            t = start[q] + cs.service_time[q] + p.tool_change_time * (cs.tool[q] != cs.tool[k])
         for c in np.flatnonzero(conflict[k] & (rank < rank[k]) & (robot != robot[k])):
-            t = max(t, start[c] + p.service_time[c])
+            t = max(t, start[c] + cs.service_time[c])
         start[k] = t
     return start
 
@@ -355,20 +361,21 @@ def _left_shift(p: SpiaProblem, orders: list[list[int]], ticks: NDArray[np.int64
 def _timeline(p: SpiaProblem, order: list[int], start: NDArray[np.float64]) -> Timeline:
     """Robot intervals of ``order`` at ``start`` (s from t0): a tool change right before every
     task of another tool than the previous task's, waits (pulled out) in the other gaps."""
+    cs = p.cities
     rows: list[tuple[float, float, float, float, float, int, int]] = []
     free, tool = 0.0, -1
     nan = math.nan
     for k in order:
         s = float(start[k])
-        change = tool >= 0 and int(p.tool[k]) != tool
+        change = tool >= 0 and int(cs.tool[k]) != tool
         ready = s - p.tool_change_time if change else s
         if ready > free + 1e-9:
             rows.append((free, ready, nan, nan, 0.0, WAIT, -1))
         if change:
             rows.append((ready, s, nan, nan, 0.0, TOOL_CHANGE, -1))
-        rows.append((s, s + float(p.service_time[k]), float(p.x[k]), float(p.y[k]),
-                     float(p.radius[k]), TASK, int(k)))
-        free, tool = s + float(p.service_time[k]), int(p.tool[k])
+        rows.append((s, s + float(cs.service_time[k]), float(cs.x[k]), float(cs.y[k]),
+                     float(cs.radius[k]), TASK, int(k)))
+        free, tool = s + float(cs.service_time[k]), int(cs.tool[k])
     if not rows:
         return Timeline.empty()
     cols = list(zip(*rows, strict=True))

@@ -47,8 +47,9 @@ def conflicts(problem: SpiaProblem) -> NDArray[np.bool_]:
     """(n, n) symmetric: tasks k, l are closer than the threshold (worst case), so two robots
     may never drill them at the same time (the test of ``separation.pair_violations``)."""
     p = problem
-    d = (np.hypot(p.x[:, None] - p.x[None, :], p.y[:, None] - p.y[None, :])
-         - p.radius[:, None] - p.radius[None, :])
+    cs = p.cities
+    d = (np.hypot(cs.x[:, None] - cs.x[None, :], cs.y[:, None] - cs.y[None, :])
+         - cs.radius[:, None] - cs.radius[None, :])
     c = d < p.threshold - 1e-9
     np.fill_diagonal(c, False)
     return c
@@ -97,10 +98,11 @@ def build_model(problem: SpiaProblem, lower_bound: int = 0, upper_bound: int | N
                 ) -> OracleModel:
     """The oracle's model; ``lower_bound`` / ``upper_bound`` (ticks) bound the makespan."""
     p = problem
-    n, n_rob = len(p.service_time), p.n_robots
-    dur = [to_ticks(v) for v in p.service_time]
+    cs = p.cities
+    n, n_rob = len(cs.service_time), p.n_robots
+    dur = [to_ticks(v) for v in cs.service_time]
     tc = to_ticks(p.tool_change_time)
-    tools = sorted({int(t) for t in p.tool})
+    tools = sorted({int(t) for t in cs.tool})
     horizon = sum(dur) + tc * n  # one task at a time, a change before each: always feasible
     if upper_bound is not None:
         horizon = min(horizon, int(upper_bound))
@@ -138,7 +140,7 @@ def build_model(problem: SpiaProblem, lower_bound: int = 0, upper_bound: int | N
                 lit = m.new_bool_var(f"a_{j}_{k}_{q}")
                 arcs[j, k, q] = lit
                 circuit.append((node[k], node[q], lit))
-                change = int(p.tool[k]) != int(p.tool[q])
+                change = int(cs.tool[k]) != int(cs.tool[q])
                 m.add(start[q] >= start[k] + dur[k] + tc * change).only_enforce_if(lit)
                 if change:
                     changes.append(lit)
@@ -149,7 +151,7 @@ def build_model(problem: SpiaProblem, lower_bound: int = 0, upper_bound: int | N
         m.add(makespan >= load + tc * sum(changes))
         used = []
         for t in tools:
-            lits = [presence[k, j] for k in mine if int(p.tool[k]) == t]
+            lits = [presence[k, j] for k in mine if int(cs.tool[k]) == t]
             if lits:
                 u = m.new_bool_var(f"u_{j}_{t}")
                 m.add_max_equality(u, lits)
@@ -173,7 +175,8 @@ def timed_orders(problem: SpiaProblem, orders: Sequence[Sequence[int]]
     Raises ``ValueError`` unless ``orders`` drills every task once on a robot that reaches it.
     """
     p = problem
-    n = len(p.service_time)
+    cs = p.cities
+    n = len(cs.service_time)
     seen = [k for o in orders for k in o]
     if len(orders) != p.n_robots or sorted(seen) != list(range(n)):
         raise ValueError(f"a hint needs one order per robot ({p.n_robots}) drilling every task "
@@ -185,18 +188,18 @@ def timed_orders(problem: SpiaProblem, orders: Sequence[Sequence[int]]
         for k in order:
             if not p.ability[j, k]:
                 raise ValueError(f"the hint gives task {k} to robot {j}, which does not reach it")
-            if prev >= 0 and int(p.tool[k]) != prev:
+            if prev >= 0 and int(cs.tool[k]) != prev:
                 dur.append(tc)
                 x.append(math.nan)
                 y.append(math.nan)
                 r.append(0.0)
                 task.append(-1)
-            dur.append(to_ticks(p.service_time[k]))
-            x.append(float(p.x[k]))
-            y.append(float(p.y[k]))
-            r.append(float(p.radius[k]))
+            dur.append(to_ticks(cs.service_time[k]))
+            x.append(float(cs.x[k]))
+            y.append(float(cs.y[k]))
+            r.append(float(cs.radius[k]))
             task.append(int(k))
-            prev = int(p.tool[k])
+            prev = int(cs.tool[k])
         ptr.append(len(dur))
     st = deconflict_sequences(np.zeros(p.n_robots), np.array(ptr, np.int64),
                               np.array(dur, float), np.array(x), np.array(y), np.array(r),
@@ -216,13 +219,14 @@ def feasible_ticks(problem: SpiaProblem, orders: Sequence[Sequence[int]],
     next task after the previous one's end (and a tool change if the tool differs), no two
     conflicting tasks of different robots at the same time."""
     p = problem
-    dur = np.array([to_ticks(v) for v in p.service_time], dtype=np.int64)
+    cs = p.cities
+    dur = np.array([to_ticks(v) for v in cs.service_time], dtype=np.int64)
     tc = to_ticks(p.tool_change_time)
     robot = np.full(len(dur), -1)
     for j, o in enumerate(orders):
         robot[list(o)] = j
         for k, q in zip(o[:-1], o[1:], strict=True):
-            if starts[q] < starts[k] + dur[k] + tc * (p.tool[k] != p.tool[q]):
+            if starts[q] < starts[k] + dur[k] + tc * (cs.tool[k] != cs.tool[q]):
                 return False
     if np.any(starts < 0):
         return False
@@ -250,4 +254,4 @@ def add_hint(om: OracleModel, problem: SpiaProblem, orders: Sequence[Sequence[in
     for j, lit in om.idle.items():
         m.add_hint(lit, len(orders[j]) == 0)
     for (j, t), lit in om.tool_used.items():
-        m.add_hint(lit, any(int(problem.tool[k]) == t for k in orders[j]))
+        m.add_hint(lit, any(int(problem.cities.tool[k]) == t for k in orders[j]))

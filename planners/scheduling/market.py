@@ -25,7 +25,8 @@ The margin test (``Market.margin_test``, seed B §3.3.2, Alg. 1 lines 12-14), by
 The clearance test of a placement (``Market.clearance``), by name:
 
 - ``"alpha-d-ee"`` (default): Alg. 1 line 22, a sale needs w* > alpha d_ee (``threshold``),
-  w measured between the cities' hole extents (``radius``), as the separation checker does;
+  w measured between the cities' hole extents (``CitySet.radius``), as the separation
+  checker does;
 - ``"d-ee"``: §3.3.3, "collision is then detected if w_l < 0 (since the end effector radius is
   already in the cities' collision-free radius)": with radii d_ee / 2 + extent, w_l >= 0 is
   w >= d_ee between the extents (``d_ee``). A sale may then bring two robots closer than
@@ -55,6 +56,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.planners.scheduling.city_placement import best_placement
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.readings import (
     CLEARANCES,
     MARGIN_TESTS,
@@ -70,10 +72,7 @@ __all__ = ["CLEARANCES", "MARGIN_TESTS", "Market", "MarketStats", "market_optimi
 class Market:
     """A leftover market: cities, who can reach them, when each robot's schedule starts."""
 
-    service_time: NDArray[np.float64]  # (n_c,) s
-    x: NDArray[np.float64]  # (n_c,) ft
-    y: NDArray[np.float64]  # (n_c,) ft
-    radius: NDArray[np.float64]  # (n_c,) ft
+    cities: CitySet  # the n_c cities offered (Alg. 1 reads no tool)
     ability: NDArray[np.bool_]  # (R, n_c) a_kj
     t0: NDArray[np.float64]  # (R,) s, start of each robot's leftover schedule
     beta: float = 20.0
@@ -105,18 +104,18 @@ class MarketStats:
 
 def utilities(market: Market, seqs: list[list[int]]) -> NDArray[np.float64]:
     """U = [u_1 .. u_2m], u_i = t_i / sum t (§3.3.2)."""
-    t = np.array([market.service_time[s].sum() if s else 0.0 for s in seqs])
+    t = np.array([market.cities.service_time[s].sum() if s else 0.0 for s in seqs])
     total = t.sum()
     return t / total if total > 0 else t
 
 
 def max_margin(market: Market, seqs: list[list[int]], u: NDArray[np.float64]) -> float:
     """max_ij m_ij = max_i (beta u_i + max_{j in S_i} p_ij)."""
-    pmax = market.service_time.max()
+    pmax = market.cities.service_time.max()
     best = -math.inf
     for i, s in enumerate(seqs):
         if s:
-            best = max(best, market.beta * u[i] + market.service_time[s].max() / pmax)
+            best = max(best, market.beta * u[i] + market.cities.service_time[s].max() / pmax)
     return best
 
 
@@ -125,8 +124,8 @@ def buyer_margin(market: Market, seqs: list[list[int]], u: NDArray[np.float64], 
     """m*^p of buyer k (§3.3.2): beta u_k + max_{j in S_k} p_kj, -inf for an empty S_k."""
     if not seqs[k]:
         return -math.inf
-    return float(market.beta * u[k] + market.service_time[seqs[k]].max()
-                 / market.service_time.max())
+    return float(market.beta * u[k] + market.cities.service_time[seqs[k]].max()
+                 / market.cities.service_time.max())
 
 
 def passes_margin_test(market: Market, trial: list[list[int]], u_p: NDArray[np.float64],
@@ -140,8 +139,8 @@ def passes_margin_test(market: Market, trial: list[list[int]], u_p: NDArray[np.f
 def ranked_margins(market: Market, seqs: list[list[int]], u: NDArray[np.float64]
                    ) -> list[tuple[float, int, int]]:
     """All finite margins (m_ij, i, j), highest first; ties by robot then city index."""
-    pmax = market.service_time.max()
-    out = [(market.beta * u[i] + market.service_time[j] / pmax, i, j)
+    pmax = market.cities.service_time.max()
+    out = [(market.beta * u[i] + market.cities.service_time[j] / pmax, i, j)
            for i, s in enumerate(seqs) for j in s]
     out.sort(key=lambda e: (-e[0], e[1], e[2]))
     return out
@@ -151,14 +150,14 @@ def sell_one(market: Market, seqs: list[list[int]], stats: MarketStats
              ) -> tuple[list[list[int]], bool]:
     """One run of seed B Algorithm 1 (§3.3.2): the new schedule and whether a city was sold."""
     stats.calls += 1
-    if len(market.service_time) == 0:
+    if len(market.cities) == 0:
         return seqs, False
     u = utilities(market, seqs)
     sigma, mu = float(np.std(u)), float(np.mean(u))
-    pmax = market.service_time.max()
+    pmax = market.cities.service_time.max()
     margins = ranked_margins(market, seqs, u)
     for rank, (m_star, i_star, j_star) in enumerate(margins):
-        if rank > 0 and m_star - market.service_time[j_star] / pmax <= mu:
+        if rank > 0 and m_star - market.cities.service_time[j_star] / pmax <= mu:
             break  # line 32: the sale is not useful
         stats.margins_tried += 1
         without = [c for c in seqs[i_star] if c != j_star]
@@ -191,7 +190,7 @@ def market_optimise(market: Market, seqs: list[list[int]], max_sales: int | None
                     ) -> tuple[list[list[int]], MarketStats]:
     """Repeat Algorithm 1 until no sale (or ``max_sales``, default 20 per city)."""
     stats = MarketStats()
-    limit = 20 * max(1, len(market.service_time)) if max_sales is None else max_sales
+    limit = 20 * max(1, len(market.cities)) if max_sales is None else max_sales
     current = [list(s) for s in seqs]
     while True:
         if stats.sales >= limit:

@@ -88,7 +88,7 @@ def completion_cost(auction: SpiaAuction, base: Heuristic) -> Cost:
 
 
 def _limit(problem: SpiaProblem) -> int:
-    return MAX_DECISIONS_PER_TASK * (len(problem.service_time) + 1)
+    return MAX_DECISIONS_PER_TASK * (len(problem.cities) + 1)
 
 
 def _finish(auction: SpiaAuction, heuristic: Heuristic, limit: int) -> list[int]:

@@ -86,7 +86,7 @@ class SpiaAuction:
 
     def __init__(self, problem: SpiaProblem) -> None:
         self.problem = problem
-        self.remaining = np.ones(len(problem.service_time), dtype=bool)
+        self.remaining = np.ones(len(problem.cities), dtype=bool)
         self.robots = [_Robot(tool=int(t)) for t in problem.current_tool]
         self.buyers = [j for j in range(problem.n_robots) if problem.ability[j].any()]
         self.first_rounds = len(self.buyers)  # m*
@@ -96,15 +96,15 @@ class SpiaAuction:
         self._concat: tuple | None = None
         self._conflicting: list[int] = []
         self._owned = set(range(problem.n_robots))  # robots no other auction shares
-        self._tools = sorted({int(t) for t in problem.tool})
+        self._tools = sorted({int(t) for t in problem.cities.tool})
         self._overlap = problem.overlap
         #: static local layers before any purchase: (robot, tool) -> task indices
-        self._static = {(j, t): np.flatnonzero(problem.ability[j] & (problem.tool == t))
+        self._static = {(j, t): np.flatnonzero(problem.ability[j] & (problem.cities.tool == t))
                         for j in range(problem.n_robots) for t in self._tools}
         #: remaining tasks per local layer, kept up to date on every purchase
         self._count = {key: len(idx) for key, idx in self._static.items()}
         self._reachers = [np.flatnonzero(problem.ability[:, c]).tolist()
-                          for c in range(len(problem.service_time))]
+                          for c in range(len(problem.cities))]
 
     def copy(self) -> SpiaAuction:
         """An independent auction in the same state: stepping it never changes this one.
@@ -248,8 +248,9 @@ class SpiaAuction:
             r.task.pop()
             r.dur.pop()
         r.layer = self._choose_layer(j, tools, heuristic)
-        last = next((int(self.problem.tool[t]) for k, t in zip(reversed(r.kind),
-                                                               reversed(r.task), strict=True)
+        task_tool = self.problem.cities.tool
+        last = next((int(task_tool[t]) for k, t in zip(reversed(r.kind), reversed(r.task),
+                                                       strict=True)
                      if k == TASK), -1)
         if last >= 0 and last != r.layer:
             self._append(r, TOOL_CHANGE, -1, self.problem.tool_change_time)
@@ -282,13 +283,14 @@ class SpiaAuction:
         self.stats.waits += 1
 
     def _positions(self, r: _Robot, tool: int) -> NDArray[np.int64]:
-        p = self.problem
-        item_tool = [int(p.tool[t]) if k == TASK else -1 for k, t in zip(r.kind, r.task,
-                                                                          strict=True)]
+        task_tool = self.problem.cities.tool
+        item_tool = [int(task_tool[t]) if k == TASK else -1 for k, t in zip(r.kind, r.task,
+                                                                             strict=True)]
         return pruned_placements(item_tool, tool)
 
     def _buy(self, j: int, layer: NDArray[np.int64], heuristic: Heuristic) -> bool:
         p = self.problem
+        c = p.cities
         r = self.robots[j]
         positions = self._positions(r, r.layer)
         bd, bx, by, br = self._arrays(j)
@@ -296,8 +298,8 @@ class SpiaAuction:
         ov = self._overlap[layer]
         target = ov.min() if heuristic.b2 == 1 else ov.max()
         beta = np.where(ov == target, PRIORITY_BETA, 1.0)
-        k, q, bid, blocking = best_bid(p.t0, bd, bx, by, br, p.service_time[layer], p.x[layer],
-                                       p.y[layer], p.radius[layer], beta, positions, cat, ptr,
+        k, q, bid, blocking = best_bid(p.t0, bd, bx, by, br, c.service_time[layer], c.x[layer],
+                                       c.y[layer], c.radius[layer], beta, positions, cat, ptr,
                                        j, p.threshold, W_CAP)
         self.stats.bids_evaluated += len(layer) * len(positions)
         if bid <= 0:
@@ -307,10 +309,10 @@ class SpiaAuction:
         r.version += 1
         r.kind.insert(pos, TASK)
         r.task.insert(pos, task)
-        r.dur.insert(pos, float(p.service_time[task]))
+        r.dur.insert(pos, float(c.service_time[task]))
         r.waits_since_purchase, r.wait_time = 0, 0.0
         self.remaining[task] = False
-        tool = int(p.tool[task])
+        tool = int(c.tool[task])
         for k in self._reachers[task]:
             self._count[(k, tool)] -= 1
         self.stats.purchases += 1
@@ -338,9 +340,9 @@ class SpiaAuction:
     def _cached(self, j: int) -> tuple:
         r = self.robots[j]
         if r.cache is None or r.cache[2] != r.version:
-            p = self.problem
+            p, c = self.problem, self.problem.cities
             rows = item_rows(np.array(r.kind, dtype=np.int8), np.array(r.task, dtype=np.int64),
-                             np.array(r.dur, dtype=np.float64), p.x, p.y, p.radius, p.t0)
+                             np.array(r.dur, dtype=np.float64), c.x, c.y, c.radius, p.t0)
             r.cache = ((rows[5], rows[2], rows[3], rows[4]), rows[:5], r.version)
         return r.cache
 
@@ -373,7 +375,7 @@ def spia(problem: SpiaProblem, heuristic_id: int, max_rounds: int | None = None)
     docs/wing-cell.md#heuristic-ids)."""
     heuristic = Heuristic.from_id(heuristic_id)
     auction = SpiaAuction(problem)
-    limit = max_rounds if max_rounds is not None else 200 * (len(problem.service_time) + 1)
+    limit = max_rounds if max_rounds is not None else 200 * (len(problem.cities) + 1)
     while not auction.done and auction.stats.rounds < limit:
         auction.step(heuristic)
     return result_of(auction)

@@ -39,7 +39,7 @@ def _robot_work(a: SpiaAuction) -> tuple[NDArray[np.float64], NDArray[np.float64
     p = a.problem
     rem = a.remaining
     able = p.ability[:, rem]
-    t = p.service_time[rem]
+    t = p.cities.service_time[rem]
     exclusive = able & (able.sum(axis=0) == 1)
     return able.astype(float) @ t, exclusive.astype(float) @ t
 
@@ -48,6 +48,7 @@ def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
                      ) -> NDArray[np.float64]:
     """(len(FEATURES),) the actor's situation before the decision and what ``after`` did."""
     p = before.problem
+    c = p.cities
     ms = np.array([r.makespan for r in before.robots])
     others = np.delete(ms, actor)
     reach, excl = _robot_work(before)
@@ -56,10 +57,10 @@ def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
     task = int(bought[0]) if len(bought) else -1
     ms1 = np.array([r.makespan for r in after.robots])
     _, excl1 = _robot_work(after)
-    left1 = float(p.service_time[after.remaining].sum())
+    left1 = float(c.service_time[after.remaining].sum())
     layer = after.local_layer(actor, r1.layer) if r1.layer >= 0 else np.empty(0, np.int64)
     overlap = p.overlap
-    n = max(1, len(p.service_time))
+    n = max(1, len(c))
     same = sum(1 for k, r in enumerate(after.robots) if k != actor and r.layer == r1.layer)
     others_reach = p.ability[np.arange(p.n_robots) != actor][:, layer].any(axis=0) \
         if len(layer) else np.zeros(0, bool)
@@ -68,22 +69,22 @@ def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
         (ms[actor] - others.mean()) / H if len(others) else 0.0,
         (ms.max() - ms[actor]) / H,
         reach[actor] / H, excl[actor] / H, float((excl + ms).max() - ms[actor]) / H,
-        float(p.service_time[before.remaining].sum()) / H, float(before.remaining.sum()) / n,
+        float(c.service_time[before.remaining].sum()) / H, float(before.remaining.sum()) / n,
         float(task >= 0),
         float(r1.kind.count(WAIT) > r0.kind.count(WAIT)),
         float(r1.jumps > r0.jumps),
         float(r1.kind.count(TOOL_CHANGE) - r0.kind.count(TOOL_CHANGE)),
         (r1.makespan - r0.makespan) / H,
         float(overlap[task]) if task >= 0 else 0.0,
-        float(p.service_time[task]) / H if task >= 0 else 0.0,
+        float(c.service_time[task]) / H if task >= 0 else 0.0,
         float(task >= 0 and overlap[task] == 1),
-        float(task >= 0 and int(p.tool[task]) == r0.tool),
-        float(p.service_time[layer].sum()) / H,
+        float(task >= 0 and int(c.tool[task]) == r0.tool),
+        float(c.service_time[layer].sum()) / H,
         float(overlap[layer].mean()) if len(layer) else 0.0,
         float(len(after.local_tools(actor))),
         float(ms1.max()) / H, float(ms1.max() - ms1.min()) / H,
         float((ms1 + excl1).max()) / H, (float(ms1.sum()) + left1) / (len(ms1) * H),
-        float(same), float(p.service_time[layer][others_reach].sum()) / H,
+        float(same), float(c.service_time[layer][others_reach].sum()) / H,
         _nearest_other(before, actor, task),
     ])
 
@@ -92,14 +93,14 @@ def _nearest_other(a: SpiaAuction, actor: int, task: int) -> float:
     """ft from ``task`` to the nearest other robot's last task (30 ft when none)."""
     if task < 0:
         return 0.0
-    p, best = a.problem, 30.0
+    c, best = a.problem.cities, 30.0
     for k, r in enumerate(a.robots):
         if k == actor:
             continue
         last = next((t for kind, t in zip(reversed(r.kind), reversed(r.task), strict=True)
                      if kind == TASK), -1)
         if last >= 0:
-            best = min(best, float(np.hypot(p.x[task] - p.x[last], p.y[task] - p.y[last])))
+            best = min(best, float(np.hypot(c.x[task] - c.x[last], c.y[task] - c.y[last])))
     return best
 
 

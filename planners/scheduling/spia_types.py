@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.timeline import Timeline
 
 __all__ = ["SpiaProblem", "SpiaResult", "SpiaStats"]
@@ -15,13 +16,9 @@ __all__ = ["SpiaProblem", "SpiaResult", "SpiaStats"]
 
 @dataclass(frozen=True, slots=True)
 class SpiaProblem:
-    """A tool-typed leftover case as plain arrays (seed B §5.3)."""
+    """A tool-typed leftover case as plain arrays (seed B §5.3): its n tasks are the cities."""
 
-    service_time: NDArray[np.float64]  # (n,) s
-    x: NDArray[np.float64]  # (n,) ft
-    y: NDArray[np.float64]  # (n,) ft
-    radius: NDArray[np.float64]  # (n,) ft
-    tool: NDArray[np.int64]  # (n,)
+    cities: CitySet  # the n tasks, each with its one tool (§5.5.1)
     ability: NDArray[np.bool_]  # (R, n)
     current_tool: NDArray[np.int64]  # (R,)
     t0: float  # s, start of the leftover stage

@@ -101,7 +101,7 @@ def leftover_row(case: int, s: int, profile: str, lc: LeftoverCase, base: Baseli
         row[f"tool_changes_{k:02d}"] = int(r.tool_changes.sum())
         row[f"makespan_{k:02d}"] = float(r.makespan.max())
         bad += int(separation_violations(r.timelines, threshold) > 0)
-    row["n_tasks"] = len(lc.problem.service_time)
+    row["n_tasks"] = len(lc.problem.cities)
     row["separation_violations"] = bad
     return row
 

@@ -301,7 +301,7 @@ def _plots(result: dict[str, Any], example: dict, folder: Path) -> list[str]:
         sched = mob.schedule_of(state, key)
         for k, tl in enumerate(sched.timelines):
             task = tl.task[(tl.kind == 0) & (tl.task >= 100_000)] - 100_000
-            c = sched.cities
+            c = sched.cities.sites
             ax.scatter(c.x[task], c.y[task], s=12, color=f"C{k}", label=plan.cell.robots[k].name)
             b = state.bases[k]
             ax.add_patch(plt.Circle(b, plan.cell.robots[k].reach, color=f"C{k}", fill=False,

@@ -163,8 +163,8 @@ def makespan_decomposition(profile: str, seed: int, cases: int, heuristic_id: in
     for c in range(cases):
         case = options.case(profile, case_seed(seed, c))
         p = case.problem
-        n_ideal = ideal_tool_changes(p.tool, int(p.ability.any(axis=1).sum()))
-        ideal = (float(p.service_time.sum()) + p.tool_change_time * n_ideal) / p.n_robots
+        n_ideal = ideal_tool_changes(p.cities.tool, int(p.ability.any(axis=1).sum()))
+        ideal = (float(p.cities.service_time.sum()) + p.tool_change_time * n_ideal) / p.n_robots
         for key, res in (("baseline", baseline_schedule(case)),
                          ("spia_top", spia(p, heuristic_id))):
             j = int(np.argmax(res.makespan))
@@ -193,8 +193,8 @@ def ceiling(profile: str, seed: int, cases: int, options: CaseOptions | str = DE
     for c in range(cases):
         p = options.case(profile, case_seed(seed, c)).problem
         b = relaxed_bound(p)
-        n_ideal = ideal_tool_changes(p.tool, int(p.ability.any(axis=1).sum()))
-        eff.append((float(p.service_time.sum()) + p.tool_change_time * n_ideal)
+        n_ideal = ideal_tool_changes(p.cities.tool, int(p.ability.any(axis=1).sum()))
+        eff.append((float(p.cities.service_time.sum()) + p.tool_change_time * n_ideal)
                    / (p.n_robots * b.lower_bound))
         proven += int(b.proven)
     return {"cases": cases, "efficiency_mean": float(np.mean(eff)),

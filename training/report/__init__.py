@@ -86,7 +86,7 @@ def draw_figures(result: dict[str, Any], frame: pd.DataFrame, figures: Path,
               (f"SPIA heuristic id {k} (M{k + 1}, chosen by {ex['selector']}): efficiency "
                f"{100 * ex['chosen_efficiency']:.1f} %, {int(chosen.tool_changes.sum())} tool "
                f"changes, makespan {chosen.makespan.max() / 60:.0f} min", chosen.timelines)]
-    fig.gantt(plan.cell, panels, case.problem.tool, case.problem.t0, figures / "gantt.png")
+    fig.gantt(plan.cell, panels, case.problem.cities.tool, case.problem.t0, figures / "gantt.png")
     short = [(p[0].split(":")[0], p[1]) for p in panels]
     fig.top_view(plan.cell, plan.offset.sequences, case.cities.holes, short,
                  figures / "allocation.png")
