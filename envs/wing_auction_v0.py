@@ -10,11 +10,18 @@ from gymnasium.utils import seeding
 
 from assemblyzoo.envs.turn_based import TurnBasedEnv, pettingzoo_forms, pz_metadata
 from assemblyzoo.envs.wing.auction_core import OBS_HIGH, OBS_SIZE, AuctionCore
+from assemblyzoo.envs.wing.failures import CH5_PROFILE_NAMES
 from assemblyzoo.envs.wing.heuristic_env import named_case_seed
+from assemblyzoo.envs.wing.ladder import parse_rung
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 
 __all__ = ["env", "parallel_env", "raw_env", "raw_parallel_env"]
-AGENTS = tuple(f"irb120_{k}" for k in range(4))
+def agents(n_robots: int) -> list[str]:
+    """The agents of a cell of ``n_robots`` arms, one per arm."""
+    return [f"irb120_{k}" for k in range(n_robots)]
+
+
+AGENTS = tuple(agents(4))  # the mock wing's (rung S)
 DOC = """
     ## Description
     One episode schedules one tool-typed leftover case (seed B §5.5.1: the nominal stage of
@@ -72,7 +79,10 @@ DOC = """
     is empty in the parallel form) raises ``EpisodeEndedError``.
 
     ## Arguments
-    ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5), ``makespan_weight`` (float >= 0),
+    ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (1..5, rung S only), ``rung`` (the size-ladder
+    rung of the cases, docs/wing-cell.md#size-ladder: "S" (default, the mock wing), "M", "L",
+    "XL" or a generated wing "pairs=P[,density=D]"; one agent per arm), ``makespan_weight``
+    (float >= 0),
     ``max_rounds`` (int, bidding rounds: Alg. 2's count, initialisation steps excluded),
     ``max_cycles`` (int, default 10 000: cycles, one step of the auction each, in both forms;
     PettingZoo's utilities set it), ``shaping_weight`` (float >= 0),
@@ -98,6 +108,7 @@ DOC = """
     * v0, revised with the PettingZoo conventions (issue 15): ``max_cycles`` (truncation), the
       "human" render mode, and a step after the end raises ``EpisodeEndedError``.
     * v0, revised (issue 26): ``reset(options={"case_seed": S})`` names the case.
+    * v0, revised with the size ladder (issue 22): ``rung``.
     * v0, revised with the turn-based forms (issues 15-16): the AEC form is PettingZoo's conversion
       of the parallel form, so every agent steps once per cycle (it gave turns to the bidder only),
       rewards arrive at the end of each cycle, and ``raw_env`` wraps ``raw_parallel_env``;
@@ -117,9 +128,12 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
                  max_rounds: int = 2000, render_mode: str | None = None,
                  observe_outcomes: bool = True, case_seeds: Any = None,
                  masked_action: str = "equivalent", shaping_weight: float = 0.0,
-                 shaping_base: int = 5, max_cycles: int = 10_000) -> None:
-        if profile not in ("ch5-1", "ch5-2"):
+                 shaping_base: int = 5, max_cycles: int = 10_000, rung: str = "S") -> None:
+        if profile not in CH5_PROFILE_NAMES:
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
+        self.rung = parse_rung(rung).name  # ValueError names a bad rung
+        if coa != 1 and self.rung != "S":
+            raise ValueError(f"coa applies to rung S (the mock wing), not {self.rung}")
         if not makespan_weight >= 0 or max_rounds < 1:
             raise ValueError("makespan_weight must be >= 0 and max_rounds >= 1")
         self._setup(masked_action=masked_action, render_mode=render_mode,
@@ -133,7 +147,7 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
         self.case_seeds = None if case_seeds is None else tuple(int(v) for v in case_seeds)
         if self.case_seeds is not None and not self.case_seeds:
             raise ValueError("case_seeds must be None or a non-empty sequence of seeds")
-        self.possible_agents = list(AGENTS)
+        self.possible_agents = agents(parse_rung(self.rung).robots)
         self._spaces(OBS_SIZE, N_HEURISTICS, high=OBS_HIGH)
         self._np_random, _ = seeding.np_random(None)
         self._named_case: int | None = None
@@ -155,7 +169,7 @@ class raw_parallel_env(TurnBasedEnv):  # noqa: N801  (PettingZoo naming)
             self._np_random, _ = seeding.np_random(seed)
         seeds = self.case_seeds if self._named_case is None else (self._named_case,)
         return AuctionCore.new(self.profile, self.coa, self._np_random, self.makespan_weight,
-                               seeds, self.observe_outcomes, self.shaping)
+                               seeds, self.observe_outcomes, self.shaping, self.rung)
 
     def _reset_info(self) -> dict[str, float]:
         terms = {"reward_efficiency": 0.0, "reward_makespan": 0.0}

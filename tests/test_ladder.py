@@ -59,3 +59,34 @@ def test_parse_rung__a_cell_of_its_own_keeps_its_spec() -> None:
 def test_parse_rung__refuses_what_it_cannot_read(text: str) -> None:
     with pytest.raises(ValueError):
         parse_rung(text)
+
+
+@pytest.mark.slow
+def test_envs_on_rung_m__pass_the_gymnasium_and_pettingzoo_checks() -> None:
+    """``WingHeuristic-v0`` and ``wing_auction_v0`` take the rung (one agent per arm) and pass
+    their libraries' own checks with default arguments."""
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+    from pettingzoo.test import api_test, parallel_api_test
+
+    import assemblyzoo.envs  # noqa: F401  (registers the ids)
+    from assemblyzoo.envs import wing_auction_v0
+
+    env = gymnasium.make("assemblyzoo/WingHeuristic-v0", rung="M")
+    check_env(env.unwrapped)
+    env.reset(seed=3)
+    assert env.unwrapped.case.problem.n_robots == 8
+    par = wing_auction_v0.parallel_env(rung="M")
+    parallel_api_test(par)
+    assert len(par.possible_agents) == 8
+    api_test(wing_auction_v0.env(rung="M"))
+
+
+def test_envs__refuse_a_bad_rung_and_a_coa_off_the_mock_wing() -> None:
+    from assemblyzoo.envs import wing_auction_v0
+    from assemblyzoo.envs.wing.heuristic_env import WingHeuristicEnv
+
+    with pytest.raises(ValueError, match="rung"):
+        wing_auction_v0.parallel_env(rung="XXL")
+    with pytest.raises(ValueError, match="coa"):
+        WingHeuristicEnv(coa=2, rung="M")

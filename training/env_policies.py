@@ -141,9 +141,11 @@ def check_policy(policy: Policy, env_id: str, env: Any) -> None:
 
 
 def env_rung(env: Any) -> str | None:
-    """The size rung of the cell an env's cases are on: the mock wing (``MOCK_RUNG``) for the
-    wing envs (they have a ``profile``), None elsewhere."""
-    return MOCK_RUNG if getattr(env, "profile", None) is not None else None
+    """The size rung of the cell an env's cases are on (the wing envs' ``rung``, the mock wing
+    ``MOCK_RUNG`` for those without one; they have a ``profile``), None elsewhere."""
+    if getattr(env, "profile", None) is None:
+        return None
+    return str(getattr(env, "rung", MOCK_RUNG))
 
 
 def check_origin(policy: Policy, env_id: str, env: Any, allow_mismatch: bool = False
@@ -164,7 +166,7 @@ def check_origin(policy: Policy, env_id: str, env: Any, allow_mismatch: bool = F
         return []
     if not allow_mismatch:
         raise UsageError(f"{policy.name} does not match {name}: {why}",
-                         hint="evaluate it on its own cases (--profile), or add "
+                         hint="evaluate it on its own cases (--profile, --rung), or add "
                               "--allow-mismatch to run it anyway")
     return [f"{policy.name} does not match {name}: {why} (--allow-mismatch)"]
 
@@ -207,7 +209,11 @@ def _sbs(profile: str | None) -> EnvPolicy:
     chosen: dict[str, Any] = {}
 
     def prepare(name: str, env: Any) -> None:
-        chosen["sbs"] = single_best(str(profile or getattr(env, "profile", "ch5-1")))
+        from assemblyzoo.training.single_best import DEFAULT_CASES, TrainingCases
+
+        cases = TrainingCases(DEFAULT_CASES.seed, DEFAULT_CASES.first_case,
+                              DEFAULT_CASES.n_cases, env_rung(env) or MOCK_RUNG)
+        chosen["sbs"] = single_best(str(profile or getattr(env, "profile", "ch5-1")), cases)
 
     def play(env: Any, obs: Any) -> int:
         if "sbs" not in chosen:

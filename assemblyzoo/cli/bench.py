@@ -20,6 +20,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "per-decision": ("assemblyzoo.cli.benches.per_decision",
                      "per-decision heuristic choice: rollout and a learned policy vs SBS / VBS "
                      "and the CP-SAT optimum (issue 14)"),
+    "frontier": ("assemblyzoo.cli.benches.frontier",
+                 "every leftover method on one quality-time frontier, per rung of the size "
+                 "ladder (issue 22)"),
     "selection": ("assemblyzoo.cli.benches.selection",
                   "seed B Ch. 5: heuristic selection vs SBS / VBS (Tables 5.5-5.6)"),
     "envs": ("assemblyzoo.cli.benches.envs", "steps per second of every env"),

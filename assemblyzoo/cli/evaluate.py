@@ -19,6 +19,7 @@ from assemblyzoo.cli.common import (
     check_env_id,
     positive_int,
     refuse_option,
+    rung_arg,
     seed_int,
     write_json,
 )
@@ -47,6 +48,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", default=None, choices=["ch5-1", "ch5-2"],
                         help="failure profile set of the wing env's cases (default: the env's, "
                              "ch5-1)")
+    parser.add_argument("--rung", type=rung_arg, default=None, metavar="S|M|L|XL|pairs=P",
+                        help="size-ladder rung of the wing envs' cases (default S, the mock "
+                             "wing; docs/wing-cell.md#size-ladder)")
     parser.add_argument("--case-seeds", type=case_seed_list, default=None, metavar="S,S,...",
                         help="wing envs: play these failure instances, one episode each")
     parser.add_argument("--dataset-seed", type=seed_int, default=None, metavar="S",
@@ -103,7 +107,8 @@ def _is_wing(env_id: str) -> bool:
 def check_options(args: argparse.Namespace) -> None:
     """Options that do not apply to this env or policy are errors, never ignored."""
     if not _is_wing(args.env):
-        for option, value in (("--profile", args.profile), ("--case-seeds", args.case_seeds),
+        for option, value in (("--profile", args.profile), ("--rung", args.rung),
+                              ("--case-seeds", args.case_seeds),
                               ("--dataset-seed", args.dataset_seed), ("--cases", args.cases)):
             if value is not None:
                 refuse_option(option, f"applies to the wing envs ({', '.join(WING_ENVS)}), "
@@ -140,6 +145,8 @@ def run(args: argparse.Namespace) -> int:
 
     seeds = case_seeds(args)
     kwargs = {} if args.profile is None else {"profile": args.profile}
+    if args.rung is not None:
+        kwargs["rung"] = args.rung
     result = evaluate(args.env, make_policy(args.policy, args.seed),
                       args.episodes or DEFAULT_EPISODES, args.seed, kwargs, seeds,
                       args.allow_mismatch)

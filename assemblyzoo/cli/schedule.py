@@ -20,6 +20,7 @@ from assemblyzoo.cli.common import (
     positive_float,
     profile_set,
     refuse_option,
+    rung_arg,
     seed_int,
 )
 from assemblyzoo.errors import UsageError
@@ -35,6 +36,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "--cell-file)")
     parser.add_argument("--cell-file", default=None,
                         help="a custom wing cell JSON file instead of the mock wing")
+    parser.add_argument("--rung", type=rung_arg, default=None, metavar="S|M|L|XL|pairs=P",
+                        help="a size-ladder rung's wing instead of the mock wing (S, the "
+                             "default, is the mock wing; docs/wing-cell.md#size-ladder)")
     parser.add_argument("--profile", type=profile_set, default="ch4-1",
                         help="failure profile set")
     parser.add_argument("--seed", type=seed_int, default=0,
@@ -57,12 +61,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="the schedule file to write (JSON)")
 
 
-def default_base(profile: str, coa: int, cell_file: str | None) -> int:
-    """``--base``'s default: the SBS of ``profile``'s default training cases
+def default_base(profile: str, coa: int, cell_file: str | None, rung: str = "S") -> int:
+    """``--base``'s default: the SBS of ``profile``'s default training cases on ``rung``
     (``training/single_best.py``), printed with why (which cases it was chosen on)."""
-    from assemblyzoo.training.single_best import default_note, single_best
+    from assemblyzoo.training.single_best import DEFAULT_CASES, default_note, single_best
 
-    sbs = single_best(profile)
+    d = DEFAULT_CASES
+    sbs = single_best(profile, type(d)(d.seed, d.first_case, d.n_cases, rung))
     where = "" if coa == 1 and not cell_file else (
         "; chosen on the mock wing at COA 1, the cell of every training case")
     print(f"rollout base: {default_note(sbs)}{where}")
@@ -75,12 +80,17 @@ def check_options(args: argparse.Namespace) -> None:
     if args.coa is not None and args.cell_file:
         refuse_option("--coa", "does not apply with --cell-file: the cell file is the cell",
                       hint="drop --coa")
+    if args.rung not in (None, "S"):
+        for option, value in (("--coa", args.coa), ("--cell-file", args.cell_file)):
+            if value is not None:
+                refuse_option(option, f"does not apply with --rung {args.rung}: the rung is "
+                                      f"the cell", hint=f"drop {option}")
     if args.heuristic is not None and args.method != "spia":
         refuse_option("--heuristic", f"applies to --method spia, not {args.method}")
     if args.time_limit is not None and args.method != "optimum":
         refuse_option("--time-limit", f"applies to --method optimum, not {args.method}")
     check_output_file(args.out, "--out")
-    if args.coa is None and not args.cell_file:
+    if args.coa is None and not args.cell_file and args.rung in (None, "S"):
         args.coa = 1
     if args.heuristic is None and args.method == "spia":
         args.heuristic = DEFAULT_HEURISTIC
@@ -108,6 +118,10 @@ def run(args: argparse.Namespace) -> int:
         from assemblyzoo.envs.wing.custom_cell import load_cell
 
         cell = load_cell(args.cell_file)
+    elif args.rung not in (None, "S"):
+        from assemblyzoo.envs.wing.ladder import rung_wing_cell
+
+        cell = rung_wing_cell(args.rung)
     else:
         cell = wing_cell(args.coa)
     # the Ch. 5 methods schedule the Ch. 5 cases' leftovers, on their own plan (issue 25)
@@ -120,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
         sched = run_spia(plan, failures, args.heuristic, DEFAULT_START_TOOL, rng)
     elif args.method == "rollout":
         if args.base is None:
-            args.base = default_base(args.profile, args.coa, args.cell_file)
+            args.base = default_base(args.profile, args.coa or 1, args.cell_file,
+                                     args.rung or "S")
         sched = run_rollout(plan, failures, args.base, DEFAULT_START_TOOL, rng)
     elif args.method == "optimum":
         sched = run_optimum(plan, failures, args.time_limit, start_tool=DEFAULT_START_TOOL,
@@ -128,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         sched = run_case(plan, failures, args.method)
     doc = schedule_to_dict(plan, sched, {"coa": args.coa,
+                                         **({"rung": args.rung} if args.rung else {}),
                                          "profile": args.profile, "seed": args.seed,
                                          **({"start_tool": DEFAULT_START_TOOL} if ch5 else {}),
                                          **({"heuristic": args.heuristic}

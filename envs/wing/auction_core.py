@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.envs.wing.features import characteristic_variables
-from assemblyzoo.envs.wing.spia_case import LeftoverCase, efficiency_eq_5_3, generate_case
+from assemblyzoo.envs.wing.ladder import case_wing_cell, rung_case
+from assemblyzoo.envs.wing.spia_case import LeftoverCase, efficiency_eq_5_3
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS, Heuristic
 from assemblyzoo.planners.scheduling.rollout import completion_cost, outcome_classes
 from assemblyzoo.planners.scheduling.spia import SpiaAuction, result_of
@@ -53,14 +54,15 @@ class AuctionCore:
     @staticmethod
     def new(profile: str, coa: int, rng: np.random.Generator, makespan_weight: float = 0.0,
             case_seeds: tuple[int, ...] | None = None, observe_outcomes: bool = True,
-            shaping: tuple[float, int] = (0.0, 5)) -> AuctionCore:
-        """A case drawn with ``rng``: its failure-instance seed is one draw, or one draw of an
-        index into ``case_seeds`` when given (training on a fixed set of cases)."""
+            shaping: tuple[float, int] = (0.0, 5), rung: str = "S") -> AuctionCore:
+        """A case of ``rung`` (``envs/wing/ladder.py``) drawn with ``rng``: its failure-instance
+        seed is one draw, or one draw of an index into ``case_seeds`` when given (training on a
+        fixed set of cases)."""
         if case_seeds:
             seed = int(case_seeds[int(rng.integers(0, len(case_seeds)))])
         else:
             seed = int(rng.integers(0, 2**31 - 1))
-        return AuctionCore.for_case(generate_case(profile, seed, coa), makespan_weight,
+        return AuctionCore.for_case(rung_case(rung, profile, seed, coa), makespan_weight,
                                     observe_outcomes, shaping)
 
     @staticmethod
@@ -178,9 +180,7 @@ class AuctionCore:
 
     def case_cell(self) -> Any:
         """The wing cell the case was drawn on (for rendering)."""
-        from assemblyzoo.envs.wing.spia_case import plan_for
-
-        return plan_for(self.case.coa).cell
+        return case_wing_cell(self.case)
 
     def current_targets(self) -> list[tuple[float, float] | None]:
         """Each robot's latest task centroid (ft), None if it has none yet (for rendering)."""

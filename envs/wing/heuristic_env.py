@@ -9,8 +9,10 @@ import numpy as np
 
 from assemblyzoo.envs.actions import check_action, ended_error
 from assemblyzoo.envs.wing.auction_core import FEATURE_SCALE, OBS_HIGH
+from assemblyzoo.envs.wing.failures import CH5_PROFILE_NAMES
 from assemblyzoo.envs.wing.features import characteristic_variables
-from assemblyzoo.envs.wing.spia_case import LeftoverCase, efficiency_eq_5_3, generate_case
+from assemblyzoo.envs.wing.ladder import case_wing_cell, parse_rung, rung_case
+from assemblyzoo.envs.wing.spia_case import LeftoverCase, efficiency_eq_5_3
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.planners.scheduling.spia import spia
 
@@ -53,7 +55,9 @@ class WingHeuristicEnv(gymnasium.Env):
     After one step (terminated). A second step raises ``EpisodeEndedError``: call ``reset()``.
 
     ## Arguments
-    ``profile`` ("ch5-1" | "ch5-2"), ``coa``, ``efficiency_weight``, ``all_efficiencies``
+    ``profile`` ("ch5-1" | "ch5-2"), ``coa`` (rung S only), ``rung`` (the size-ladder rung
+    of the cases, docs/wing-cell.md#size-ladder: "S" (default), "M", "L", "XL" or
+    "pairs=P[,density=D]"), ``efficiency_weight``, ``all_efficiencies``
     (``info["efficiencies"]`` then holds all 32 efficiencies of the case, computed once per
     case), ``render_mode`` (None | "ansi" | "rgb_array": the MuJoCo cell with each arm at its
     last leftover task of the chosen heuristic's schedule, parked before the step). An action
@@ -71,9 +75,13 @@ class WingHeuristicEnv(gymnasium.Env):
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 1}
 
     def __init__(self, profile: str = "ch5-1", coa: int = 1, efficiency_weight: float = 1.0,
-                 all_efficiencies: bool = False, render_mode: str | None = None) -> None:
-        if profile not in ("ch5-1", "ch5-2"):
+                 all_efficiencies: bool = False, render_mode: str | None = None,
+                 rung: str = "S") -> None:
+        if profile not in CH5_PROFILE_NAMES:
             raise ValueError(f"profile must be 'ch5-1' or 'ch5-2', got {profile!r}")
+        self.rung = parse_rung(rung).name  # ValueError names a bad rung
+        if coa != 1 and self.rung != "S":
+            raise ValueError(f"coa applies to rung S (the mock wing), not {self.rung}")
         if render_mode not in (None, "ansi", "rgb_array"):
             raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', "
                              f"got {render_mode!r}")
@@ -106,7 +114,7 @@ class WingHeuristicEnv(gymnasium.Env):
         case_seed = named_case_seed(options)
         if case_seed is None:
             case_seed = int(self.np_random.integers(0, 2**31 - 1))
-        self._case = generate_case(self.profile, case_seed, self.coa)
+        self._case = rung_case(self.rung, self.profile, case_seed, self.coa)
         self._all = None
         self._targets = [None] * self.case.problem.n_robots
         self._last = {"case_seed": case_seed}
@@ -157,10 +165,9 @@ class WingHeuristicEnv(gymnasium.Env):
         if self.render_mode is None or self._case is None:
             return None
         if self.render_mode == "rgb_array":
-            from assemblyzoo.envs.wing.spia_case import plan_for
             from assemblyzoo.envs.wing.viewer import render_targets
 
-            image, self._scene = render_targets(plan_for(self.coa).cell, self._targets,
+            image, self._scene = render_targets(case_wing_cell(self.case), self._targets,
                                                 self._scene)
             return image
         p = self._case.problem

@@ -2,8 +2,8 @@
 
 A rung is a cell on which Ch. 5's leftover cases are drawn (seed B §5.5.1, Table 5.1's
 profiles), named in one place (``RUNGS``) and taken by every command and environment that
-takes leftover cases (``--rung R`` or ``--cell pairs=P[,density=D]``; docs/wing-cell.md#size-
-ladder):
+takes leftover cases (``--rung R``, or a generated wing ``--rung pairs=P[,density=D]``;
+docs/wing-cell.md#size-ladder):
 
 - ``S``: the mock wing itself (seed B's cell, ``spia_case.generate_case``), 4 robots, about
   36 leftover tasks: CP-SAT proves the optimum in seconds;
@@ -20,12 +20,18 @@ so ``rung_case("S", p, s)`` is ``generate_case(p, s)``, byte for byte.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
-from assemblyzoo.envs.wing.large_cell import LargeCellSpec, large_case
-from assemblyzoo.envs.wing.spia_case import LeftoverCase, generate_case
+from assemblyzoo.envs.wing.large_cell import LargeCellSpec, large_case, large_wing_cell
+from assemblyzoo.envs.wing.spia_case import LeftoverCase, generate_case, plan_for
+from assemblyzoo.envs.wing.types import WingCell
 
-__all__ = ["RUNGS", "Rung", "cell_of", "parse_rung", "rung_case"]
+#: a generated wing's cell name (``LargeCellSpec.name``)
+_GENERATED = re.compile(r"^wing-p(\d+)-d([0-9.e+-]+)$")
+
+__all__ = ["RUNGS", "Rung", "case_wing_cell", "cell_of", "parse_rung", "rung_case",
+           "rung_wing_cell"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,9 +85,30 @@ def cell_of(rung: Rung | str) -> Rung:
     return rung if isinstance(rung, Rung) else parse_rung(rung)
 
 
-def rung_case(rung: Rung | str, profile: str, seed: int) -> LeftoverCase:
-    """The leftover case of failure instance ``seed`` under ``profile`` on ``rung``."""
+def rung_case(rung: Rung | str, profile: str, seed: int, coa: int = 1) -> LeftoverCase:
+    """The leftover case of failure instance ``seed`` under ``profile`` on ``rung``; ``coa``
+    (seed B's conditions of assembly) applies to the mock wing only."""
     r = cell_of(rung)
     if r.cell is None:
-        return generate_case(profile, seed)
+        return generate_case(profile, seed, coa)
+    if coa != 1:
+        raise ValueError(f"coa {coa}: conditions of assembly apply to rung S (the mock wing), "
+                         f"not {r.name}")
     return large_case(r.cell.pairs, r.cell.density, profile, seed)
+
+
+def rung_wing_cell(rung: Rung | str, coa: int = 1) -> WingCell:
+    """The wing cell of ``rung`` (the mock wing in condition ``coa`` for S)."""
+    r = cell_of(rung)
+    if r.cell is None:
+        return plan_for(coa).cell
+    return large_wing_cell(r.cell.pairs, r.cell.density)
+
+
+def case_wing_cell(case: LeftoverCase) -> WingCell:
+    """The wing cell ``case`` was drawn on (by its ``cell_name``: ``wing-coaN`` or a generated
+    wing's ``wing-pP-dD``; a case without a name is the mock wing in its ``coa``)."""
+    m = _GENERATED.match(case.cell_name)
+    if m is None:
+        return plan_for(case.coa or 1).cell
+    return large_wing_cell(int(m.group(1)), float(m.group(2)))

@@ -110,6 +110,7 @@ class LeftoverCase:
     tool_layout: str = DEFAULT_TOOL_LAYOUT
     start_tool: str = DEFAULT_START_TOOL  # the rule of ``problem.current_tool``
     plan_params: PlanParams | None = None  # of the nominal plan (None: two_stage's defaults)
+    cell_name: str = ""  # the cell's name: wing-coaN (the mock wing), wing-pP-dD (generated)
 
 
 def plan_for(coa: int, tool_layout: str = DEFAULT_TOOL_LAYOUT,
@@ -186,7 +187,7 @@ def case_from_failures(plan: NominalPlan, failures: FailureInstance, profile: st
         t0=nominal.end, threshold=cell.rho * cell.d_ee, tool_change_time=TOOL_CHANGE_TIME)
     coa = int(cell.name[8:]) if cell.name.startswith("wing-coa") else 0
     return (LeftoverCase(problem, cities, durations, fx, nominal.end, profile, int(seed), coa,
-                         cell.tool_layout, start_tool, plan.params), nominal)
+                         cell.tool_layout, start_tool, plan.params, cell.name), nominal)
 
 
 def efficiency_eq_5_3(case: LeftoverCase, makespan: NDArray[np.float64],

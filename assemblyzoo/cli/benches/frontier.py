@@ -1,0 +1,147 @@
+"""``assemblyzoo bench frontier``: its options, ``--json``, ``--plot`` and progress switches over
+``training/experiments/frontier_bench.py`` (docs/cli.md#bench-frontier)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+from assemblyzoo.cli.common import (
+    add_address_option,
+    add_json_option,
+    existing_file,
+    finish,
+    on_backend,
+    positive_int,
+    progress_enabled,
+    seed_int,
+)
+from assemblyzoo.errors import UsageError
+from assemblyzoo.training.experiments import frontier_bench as lib
+
+
+def _listed(text: str, option: str) -> list[str]:
+    parts = [p.strip() for p in text.split(",")]
+    if not text.strip() or any(not p for p in parts):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list, got {text!r}")
+    if len(set(parts)) != len(parts):
+        raise argparse.ArgumentTypeError(f"each {option} once, got {text!r}")
+    return parts
+
+
+def rungs(text: str) -> list[str]:
+    """``--rungs``: comma-separated rung names of the ladder (``envs/wing/ladder.RUNGS``)."""
+    from assemblyzoo.envs.wing.ladder import RUNGS
+
+    out = [p.upper() for p in _listed(text, "rung")]
+    for p in out:
+        if p not in RUNGS:
+            raise argparse.ArgumentTypeError(f"unknown rung {p!r}; choose from "
+                                             f"{', '.join(RUNGS)}")
+    return out
+
+
+def profiles(text: str) -> list[str]:
+    """``--profiles``: comma-separated Ch. 5 profile sets (seed B Table 5.1)."""
+    from assemblyzoo.envs.wing.failures import CH5_PROFILE_NAMES
+
+    out = _listed(text, "profile")
+    for p in out:
+        if p not in CH5_PROFILE_NAMES:
+            raise argparse.ArgumentTypeError(f"unknown Ch. 5 profile {p!r}; choose from "
+                                             f"{', '.join(CH5_PROFILE_NAMES)}")
+    return out
+
+
+def limits(text: str) -> list[float]:
+    """``--cpsat-limits``: comma-separated seconds > 0."""
+    out = []
+    for p in _listed(text, "limit"):
+        try:
+            v = float(p)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected seconds, got {p!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"a limit is a number of seconds > 0, got {p!r}")
+        out.append(v)
+    if len({f"{v:g}" for v in out}) != len(out):
+        raise argparse.ArgumentTypeError(f"each limit once, got {text!r}")
+    return out
+
+
+def budgets(text: str) -> list[int]:
+    """``--rollout-budgets``: comma-separated completion counts >= 1."""
+    out = []
+    for p in _listed(text, "budget"):
+        try:
+            v = int(p)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {p!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"a budget is >= 1 completions, got {v}")
+        out.append(v)
+    return out
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    # the defaults without building FrontierArgs, whose checks import the cell model
+    d: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(lib.FrontierArgs)}
+    parser.add_argument("--rungs", type=rungs, default=",".join(d["rungs"]),
+                        help="comma-separated size rungs: S (the mock wing), M, L, XL (generated "
+                             "wings of more robot pairs, envs/wing/ladder.py)")
+    parser.add_argument("--profiles", type=profiles, default=",".join(d["profiles"]),
+                        help="comma-separated failure profile sets ch5-1, ch5-2")
+    parser.add_argument("--cases", type=positive_int, default=d["cases"],
+                        help="held-out cases per rung and profile (cases 0..N-1 of --seed)")
+    parser.add_argument("--train-cases", type=positive_int, default=d["train_cases"],
+                        help="cases N..N+T-1 of --seed that each rung's SBS is chosen on")
+    parser.add_argument("--seed", type=seed_int, default=d["seed"], help="dataset seed")
+    parser.add_argument("--cpsat-limits", type=limits,
+                        default=",".join(f"{v:g}" for v in d["cpsat_limits"]),
+                        help="comma-separated CP-SAT seconds per case (hinted and unhinted "
+                             "runs at each)")
+    parser.add_argument("--rollout-budgets", type=budgets,
+                        default=",".join(str(v) for v in d["rollout_budgets"]),
+                        help="comma-separated completion budgets of bounded rollouts (the "
+                             "unbounded rollout always runs)")
+    parser.add_argument("--policy", type=existing_file, action="append", default=[],
+                        metavar="FILE", help="a per-decision policy file (repeatable): method "
+                                             "policy:<file stem>")
+    parser.add_argument("--workers", type=positive_int, default=1,
+                        help="local processes, or CPUs of a fresh local Ray cluster (ms per "
+                             "case are one core's only with no more workers than idle cores)")
+    parser.add_argument("--backend", default="local", choices=["local", "ray"],
+                        help="where the cases run")
+    add_address_option(parser)
+    parser.add_argument("--plot", metavar="DIR", default=None,
+                        help="write frontier_<rung>.png into DIR")
+    add_json_option(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    def parsed(value: object, parse: object) -> list:
+        return value if isinstance(value, list) else parse(value)  # type: ignore[operator]
+
+    if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
+        raise UsageError(f"--plot {args.plot} is a file, not a folder")
+    lib.read_policies(args.policy)  # a bad file fails here, before any work
+    try:
+        params = lib.FrontierArgs(
+            rungs=tuple(parsed(args.rungs, rungs)), profiles=tuple(parsed(args.profiles,
+                                                                          profiles)),
+            cases=args.cases, seed=args.seed, train_cases=args.train_cases,
+            cpsat_limits=tuple(parsed(args.cpsat_limits, limits)),
+            rollout_budgets=tuple(parsed(args.rollout_budgets, budgets)),
+            policy_files=tuple(args.policy))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
+        params, progress_enabled(args), backend))
+    if args.plot is not None:
+        from assemblyzoo.training.experiments.frontier_plot import plot_frontiers
+
+        result["plots"] = plot_frontiers(result, args.plot)
+    return finish(args, result, lib.format_table)
