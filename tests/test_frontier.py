@@ -56,7 +56,7 @@ def test_methods_for__names_every_entry_once_in_kind_order() -> None:
     assert [m.kind for m in table if m.kind != "fixed"] == [
         "baseline", "sbs", "vbs", "rollout", "rollout", "policy", "cpsat", "cpsat",
         "cpsat-hinted", "cpsat-hinted"]
-    assert {m.kind for m in table} == set(KINDS)
+    assert {m.kind for m in table} == set(KINDS) - {"sb3"}  # sb3: bench per-decision only
     assert table[-1].budget == 10.0 and table[N_HEURISTICS + 4].budget == 64
 
 

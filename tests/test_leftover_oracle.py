@@ -216,3 +216,17 @@ def test_schedule_optimum_export__passes_the_checker(tmp_path):
               for s in (spia(case.problem, k) for k in range(32)))
     assert doc["metrics"]["efficiency_eq_5_3"] >= vbs - 1e-9
     assert doc["metrics"]["leftover_lower_bound"] <= doc["metrics"]["leftover_makespan"]
+
+
+def test_relaxed_bound__without_an_assignment_in_time_falls_back_on_lpt() -> None:
+    """A limit too short for CP-SAT to find any assignment (a loaded machine, a large case)
+    gives LPT's assignment and a bound below its makespan, not an error; leftover_optimum then
+    still returns a schedule (issue 22: CP-SAT at 1 s on rung M)."""
+    from assemblyzoo.envs.wing.ladder import rung_case
+    from assemblyzoo.planners.scheduling.leftover_oracle import relaxed_bound
+
+    p = rung_case("M", "ch5-1", 0).problem
+    r = relaxed_bound(p, time_limit=1e-6)
+    assert r.lower_bound <= r.makespan
+    assert all(p.ability[j, k] for k, j in enumerate(r.assignment))
+    assert r.lower_bound >= float(p.cities.service_time.max()) - 1e-9

@@ -57,7 +57,7 @@ def test_main_job__off_a_terminal_prints_a_line_when_each_stage_starts_and_ends(
         head = f"{PREFIX} main job {i}/{len(STAGES)} {name}: "
         assert f"{head}started" in "\n".join(lines), name
         assert any(x.startswith(f"{head}done in ") for x in lines), name
-    assert any(x.startswith(f"{PREFIX} main job 1/6 dataset: done in ") and
+    assert any(x.startswith(f"{PREFIX} main job 1/{len(STAGES)} dataset: done in ") and
                x.endswith("20/20 cases") for x in lines)
 
 
@@ -155,7 +155,8 @@ def test_main_job__resume_reuses_finished_stages(job, monkeypatch) -> None:
     assert again["headline"] == result["headline"]
     assert again["example"] == result["example"]
     assert again["per_decision"] == result["per_decision"]
-    assert again["resumed_stages"] == ["dataset", "selection", "fidelity", "per_decision"]
+    assert again["resumed_stages"] == ["dataset", "selection", "fidelity", "per_decision",
+                                       "frontier"]
 
 
 def test_main_job__resume_refuses_another_configuration(job) -> None:
@@ -224,3 +225,20 @@ def test_main_job__results_and_report_name_the_package_version(job) -> None:
     out = Path(args.out)
     assert json.loads((out / "results.json").read_text())["assemblyzoo"]["version"] == __version__
     assert f"Made by assemblyzoo {__version__}" in (out / "report.md").read_text()
+
+
+def test_main_job__frontier_of_rungs_s_and_m_with_figures(job) -> None:
+    """The frontier stage (issue 22): rungs S and M, every method, a Pareto set, no method
+    above a proven optimum (the bench checks it), the figures and the report section."""
+    args, result = job
+    rungs = result["frontier"]["rungs"]
+    assert list(rungs) == ["S", "M"]
+    for rung, n_robots in (("S", 4), ("M", 8)):
+        block = rungs[rung][args.profile]
+        assert block["robots"] == n_robots and block["cases"] == args.frontier_cases
+        assert block["pareto"] and set(block["pareto"]) <= set(block["methods"])
+        assert "per_case" not in block
+        assert (Path(args.out) / "figures" / f"frontier_{rung}.png").read_bytes()[:4] == \
+            b"\x89PNG"
+    assert "Size ladder: every method on one frontier" in (Path(args.out) / "report.md"
+                                                            ).read_text()

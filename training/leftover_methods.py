@@ -17,6 +17,9 @@ proved the optimum. The entries (:func:`methods_for`):
   the SBS as base (``planners/scheduling/rollout.py``), unbounded or with at most N
   base-policy completions;
 - ``policy:<stem>``: a learned per-decision policy file (``policies/per_decision.py``);
+- ``sb3``: a MaskablePPO model of ``wing_auction_v0`` (an SB3 zip, loaded), playing its
+  greedy masked choice at every decision (``training/per_decision_rl.play``); the context
+  holds the model under the method's name;
 - ``cpsat@<T>s`` and ``cpsat-hinted@<T>s``: the CP-SAT leftover oracle
   (``planners/scheduling/leftover_oracle.leftover_optimum``, one worker) within T s, unhinted
   or hinted with the SBS schedule; the hinted run's time includes the SBS run that makes its
@@ -51,8 +54,8 @@ __all__ = ["KINDS", "LeftoverSchedule", "Method", "MethodContext", "MethodResult
            "method_context", "methods_for", "rollout_name", "run_methods", "schedule_problems"]
 
 #: the kinds of method, in the order :func:`methods_for` lists them
-KINDS: tuple[str, ...] = ("baseline", "fixed", "sbs", "vbs", "rollout", "policy", "cpsat",
-                          "cpsat-hinted")
+KINDS: tuple[str, ...] = ("baseline", "fixed", "sbs", "vbs", "rollout", "policy", "sb3",
+                          "cpsat", "cpsat-hinted")
 #: s: a makespan may exceed a bound or a hint by float rounding only
 TOLERANCE_S = 1e-6
 
@@ -84,7 +87,7 @@ class MethodResult:
 class MethodContext:
     """What the methods need beyond the case: the SBS id of the rung's training cases (seed B
     §5.4.2), the rung's nominal plan for the baseline (None: the mock wing's, by COA) and the
-    learned policies by method name (``policy:<stem>``)."""
+    learned policies by method name (``policy:<stem>``; ``sb3`` entries: the loaded model)."""
 
     sbs: int
     plan: Any = None  # envs/wing/two_stage.NominalPlan | None
@@ -254,6 +257,14 @@ def _policy(m: Method, case: Any, ctx: MethodContext) -> Outcome:
     return _of(ctx.policies[m.name].play(case.problem)[0]), None, None
 
 
+def _sb3(m: Method, case: Any, ctx: MethodContext) -> Outcome:
+    from assemblyzoo.training.per_decision_rl import play
+
+    if m.name not in ctx.policies:
+        raise KeyError(f"{m.name}: no SB3 model of that name in the context")
+    return _of(play(ctx.policies[m.name], case)[0]), None, None
+
+
 def _cpsat(m: Method, case: Any, ctx: MethodContext) -> Outcome:
     from assemblyzoo.planners.scheduling.leftover_oracle import leftover_optimum
 
@@ -273,5 +284,5 @@ def _cpsat(m: Method, case: Any, ctx: MethodContext) -> Outcome:
 
 _RUNNERS: dict[str, Callable[[Method, Any, MethodContext], Outcome]] = {
     "baseline": _baseline, "fixed": _fixed, "sbs": _sbs, "vbs": _vbs, "rollout": _rollout,
-    "policy": _policy, "cpsat": _cpsat, "cpsat-hinted": _cpsat,
+    "policy": _policy, "sb3": _sb3, "cpsat": _cpsat, "cpsat-hinted": _cpsat,
 }

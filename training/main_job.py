@@ -52,8 +52,10 @@ MAIN_FOREST_GRID: tuple[dict[str, Any], ...] = (
 #: the failure profiles of seed B Table 5.1
 PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
 #: the stages, in order (each prints a line when it starts and ends, docs/cli.md#progress)
-STAGES: tuple[str, ...] = ("dataset", "selection", "fidelity", "per_decision", "example",
-                           "report")
+STAGES: tuple[str, ...] = ("dataset", "selection", "fidelity", "per_decision", "frontier",
+                           "example", "report")
+#: the size-ladder rungs of the frontier stage (envs/wing/ladder.py)
+FRONTIER_RUNGS: tuple[str, ...] = ("S", "M")
 
 
 def _check_manifest(args: MainJobArgs, out: Path) -> None:
@@ -176,6 +178,28 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
     return {"profiles": profiles, "gantt_profile": args.profile}
 
 
+def frontier_stage(args: MainJobArgs, figures: Path) -> dict[str, Any]:
+    """Stage 5: every leftover method on one quality-time frontier on rungs S and M of the
+    size ladder (``bench frontier``, issue 22) for the job's profile, on the backend;
+    ``frontier_<rung>.png`` go to ``figures``. The per-case rows stay out of the result."""
+    from assemblyzoo.training.experiments.frontier_bench import FrontierArgs, run_benchmark
+    from assemblyzoo.training.experiments.frontier_plot import plot_frontiers
+
+    fa = FrontierArgs(rungs=FRONTIER_RUNGS, profiles=(args.profile,), cases=args.frontier_cases,
+                      seed=args.seed, train_cases=args.frontier_train_cases,
+                      cpsat_limits=tuple(args.frontier_limits), rollout_budgets=(64,))
+    backend = _backend(args)
+    try:
+        result = run_benchmark(fa, args.progress, backend)
+    finally:
+        backend.close()
+    plot_frontiers(result, figures)
+    for by_profile in result["rungs"].values():
+        for block in by_profile.values():
+            block.pop("per_case", None)
+    return result
+
+
 def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
     """Seed B Table 5.4 on every case: baseline, SPIA over all 32 heuristics, top heuristic."""
     from assemblyzoo.training.experiments.spia_bench import THESIS, THESIS_TOP_ID
@@ -259,7 +283,7 @@ def example_stage(frame: pd.DataFrame, selection: dict[str, Any], args: MainJobA
 
 
 #: stages whose result is kept in ``stages/<name>.json`` and reused by ``resume``
-SAVED_STAGES: tuple[str, ...] = ("selection", "fidelity", "per_decision")
+SAVED_STAGES: tuple[str, ...] = ("selection", "fidelity", "per_decision", "frontier")
 
 
 def _stage_path(out: Path, name: str) -> Path:
@@ -322,6 +346,8 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     with stage("per_decision"):
         per_decision = _load_or_run("per_decision", args, out,
                                     lambda: per_decision_stage(args, figures))
+    with stage("frontier"):
+        frontier = _load_or_run("frontier", args, out, lambda: frontier_stage(args, figures))
     with stage("example"):
         example = example_stage(frame, selection, args)
     with stage("report"):
@@ -331,7 +357,7 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
             "job": "main", "config": config,
             "table_5_4": table_5_4(frame, args.profile), "selection": selection,
             "example": example, "seconds": seconds, "resumed_stages": reused,
-            "fidelity": fidelity, "per_decision": per_decision,
+            "fidelity": fidelity, "per_decision": per_decision, "frontier": frontier,
         }
         result["headline"] = headline(result)
         rendered = draw_figures(result, frame, figures, render=args.render)

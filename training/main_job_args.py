@@ -51,15 +51,22 @@ class MainJobArgs:
     """held-out cases of the per-decision stage also solved by CP-SAT, per profile"""
     per_decision_optimum_limit: float = 5.0
     """CP-SAT seconds per case there"""
+    frontier_cases: int = 3
+    """held-out cases per rung of the frontier stage (``bench frontier``, rungs S and M)"""
+    frontier_train_cases: int = 10
+    """cases each rung's SBS is chosen on there"""
+    frontier_limits: tuple[float, ...] = (1.0,)
+    """CP-SAT seconds per case there (hinted and unhinted at each)"""
     preset: str = "quick"
     """the name of the sizes these came from (``PRESETS``), for the report"""
 
     def identity(self) -> dict[str, Any]:
         """What the results depend on (a resumed run must match it)."""
-        return {k: getattr(self, k) for k in (
+        return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in (
             "profile", "cases", "seed", "cell", "folds", "per_decision_cases",
             "per_decision_train_cases", "per_decision_rl_steps", "per_decision_optimum_cases",
-            "per_decision_optimum_limit")}
+            "per_decision_optimum_limit", "frontier_cases", "frontier_train_cases",
+            "frontier_limits")}
 
     def worker_count(self) -> int:
         """``workers``, or every core of this machine when None."""
@@ -72,7 +79,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "quick": {},
     "paper": {"cases": 1000, "per_decision_cases": 200, "per_decision_train_cases": 200,
               "per_decision_rl_steps": 40_000, "per_decision_optimum_cases": 20,
-              "per_decision_optimum_limit": 30.0},
+              "per_decision_optimum_limit": 30.0, "frontier_cases": 40,
+              "frontier_train_cases": 200, "frontier_limits": (1.0, 10.0)},
 }
 
 

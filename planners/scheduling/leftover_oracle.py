@@ -110,16 +110,33 @@ def relaxed_bound(problem: SpiaProblem, time_limit: float = 10.0, workers: int =
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = 0
     status = solver.solve(model)
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        raise RuntimeError(f"CP-SAT found no assignment in {time_limit} s (status "
-                           f"{solver.status_name(status)})")
-    assignment = np.array([next(j for j in range(n_robots) if (k, j) in x
-                                and solver.boolean_value(x[k, j])) for k in range(n)],
-                          dtype=np.int64)
+    if status == cp_model.INFEASIBLE or status == cp_model.MODEL_INVALID:
+        raise RuntimeError(f"CP-SAT: the assignment model is {solver.status_name(status)}")
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        assignment = np.array([next(j for j in range(n_robots) if (k, j) in x
+                                    and solver.boolean_value(x[k, j])) for k in range(n)],
+                              dtype=np.int64)
+        bound = float(solver.best_objective_bound) / TICKS_PER_S
+    else:  # no assignment within the time (a short limit on a large case): LPT's, and the
+        # trivial bound (the longest task) if CP-SAT's is below it
+        assignment = _lpt_assignment(p)
+        bound = max(float(solver.best_objective_bound) / TICKS_PER_S,
+                    float(cs.service_time.max()))
     loads, changes = _loads(p, assignment)
-    bound = float(solver.best_objective_bound) / TICKS_PER_S
     return RelaxedBound(float(loads.max()), min(bound, float(loads.max())),
                         status == cp_model.OPTIMAL, assignment, changes)
+
+
+def _lpt_assignment(p: SpiaProblem) -> NDArray[np.int64]:
+    """Longest task first, each to the able robot of least load so far (ties: lowest index):
+    the assignment ``relaxed_bound`` falls back on when CP-SAT finds none in its time."""
+    load = np.zeros(p.n_robots)
+    out = np.zeros(len(p.cities), dtype=np.int64)
+    for k in np.argsort(-p.cities.service_time, kind="stable"):
+        able = np.flatnonzero(p.ability[:, k])
+        j = int(able[np.argmin(load[able])])
+        out[k], load[j] = j, load[j] + p.cities.service_time[k]
+    return out
 
 
 def _loads(p: SpiaProblem, assignment: NDArray[np.int64]

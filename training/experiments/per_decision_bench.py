@@ -67,6 +67,8 @@ class PerDecisionArgs:
     chunk: int = 2
     """cases per backend task (training labels and held-out cases); small, so that a few
     cases still keep every worker busy (no number depends on it)"""
+    rung: str = "S"
+    """the size-ladder rung of every case (``envs/wing/ladder.py``; S: the mock wing)"""
 
     def __post_init__(self) -> None:
         for name in ("cases", "train_cases", "chunk"):
@@ -105,10 +107,10 @@ def _summary(eff: list[float], ms: list[float]) -> dict[str, float | None]:
 
 
 def _held_case(args: PerDecisionArgs, c: int) -> Any:
-    from assemblyzoo.envs.wing.spia_case import generate_case
+    from assemblyzoo.envs.wing.ladder import rung_case
     from assemblyzoo.training.datasets.spia_dataset import case_seed
 
-    return generate_case(args.profile, case_seed(args.seed, c))
+    return rung_case(args.rung, args.profile, case_seed(args.seed, c))
 
 
 def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]) -> list[float]:
@@ -134,7 +136,7 @@ def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any
     (so that tasks side by side do not share cores); the models come back as SB3 zip bytes."""
     import torch
 
-    from assemblyzoo.envs.wing.spia_case import generate_case
+    from assemblyzoo.envs.wing.ladder import rung_case
     from assemblyzoo.policies.per_decision import PerDecisionPolicy
     from assemblyzoo.training.datasets.spia_dataset import case_seed
     from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs
@@ -145,7 +147,8 @@ def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any
     seeds = [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)]
     model, cloned, summary = train_rl(
         PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
-        seeds, PerDecisionPolicy.from_dict(doc), [generate_case(args.profile, s) for s in seeds],
+        seeds, PerDecisionPolicy.from_dict(doc), [rung_case(args.rung, args.profile, s)
+                                                  for s in seeds],
         base=sbs)
 
     def zipped(m: Any) -> bytes | None:
@@ -163,46 +166,37 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
     """Every method on held-out cases LO..HI-1: per case ``eff`` and ``ms`` by method, the
     optimum's row on the first ``optimum_cases`` cases, and for case 0 the schedules of the
     report's Gantt chart (``example``)."""
-    from assemblyzoo.envs.wing.spia_case import baseline_schedule
-    from assemblyzoo.planners.scheduling.rollout import RolloutParams, rollout
     from assemblyzoo.planners.scheduling.spia import spia
     from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.training.leftover_methods import Method, MethodContext, run_methods
 
     args, sbs, doc, rl, lo, hi = task
-    policy = PerDecisionPolicy.from_dict(doc)
-    rl_model, rl_cloned = None, None
+    learned: dict[str, Any] = {"learned_il": PerDecisionPolicy.from_dict(doc)}
+    methods = [Method("baseline", "baseline"), Method("sbs", "sbs"), Method("vbs", "vbs"),
+               Method("rollout", "rollout"), Method("learned_il", "policy")]
+    cloned = None
     if rl is not None:
         import torch
 
-        from assemblyzoo.training.per_decision_rl import play as play_rl
-
         torch.set_num_threads(1)
-        rl_model, rl_cloned = _load_model(rl["model"]), _load_model(rl["cloned"])
-    params = RolloutParams(base=sbs)
+        learned["learned_rl"], cloned = _load_model(rl["model"]), _load_model(rl["cloned"])
+        methods.append(Method("learned_rl", "sb3"))
+    if cloned is not None:
+        learned["learned_rl_warm_start"] = cloned
+    context = MethodContext(sbs, None, learned)
     rows = []
     for c in range(lo, hi):
         case = _held_case(args, c)
         p = case.problem
-        eff: dict[str, float] = {}
-        ms: dict[str, float] = {}
-
-        def timed(name: str, fn: Any, *fn_args: Any, _ms: dict[str, float] = ms) -> Any:
-            t = time.perf_counter()
-            out = fn(*fn_args)
-            _ms[name] = 1e3 * (time.perf_counter() - t)
-            return out
-
-        eff["baseline"] = timed("baseline", baseline_schedule, case).efficiency
-        results = {"sbs": timed("sbs", spia, p, sbs)}
-        all32 = timed("vbs", _all_fixed, case)
-        eff["vbs"] = max(all32)
-        results["rollout"] = timed("rollout", rollout, p, params).result
-        results["learned_il"] = timed("learned_il", policy.play, p)[0]
-        if rl_model is not None:
-            results["learned_rl"] = timed("learned_rl", play_rl, rl_model, case)[0]
-            if rl_cloned is not None:
-                eff["learned_rl_warm_start"] = _efficiency(case, play_rl(rl_cloned, case)[0])
-        eff.update({k: _efficiency(case, r) for k, r in results.items()})
+        done = run_methods(case, methods, context)  # the method table (issue 22)
+        eff = {k: r.efficiency for k, r in done.items()}
+        ms = {k: r.ms for k, r in done.items()}
+        if cloned is not None:  # its efficiency only: the clone PPO starts from
+            eff["learned_rl_warm_start"] = Method("learned_rl_warm_start", "sb3").run(
+                case, context).efficiency
+        results = {k: done[k].schedule for k in ("sbs", "rollout", "learned_il", "learned_rl")
+                   if k in done}
+        all32 = _all_fixed(case) if c == 0 or c < args.optimum_cases else []
         row: dict[str, Any] = {"case": c, "eff": eff, "ms": ms}
         if c == 0:
             row["example"] = {"case": case, "vbs": spia(p, int(np.argmax(all32))),
@@ -248,7 +242,8 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
 
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.train_cases,
                                first_case=args.cases, seed=args.seed,
-                               iterations=args.dagger_iterations, chunk=args.chunk)
+                               iterations=args.dagger_iterations, chunk=args.chunk,
+                               rung=args.rung)
     with progress_bar(total=args.train_cases * (args.dagger_iterations + 1), enabled=progress,
                       desc=f"per-decision {args.profile} labels", unit="cases") as bar:
         policy, summary = train_per_decision(job, backend, progress=bar.update,

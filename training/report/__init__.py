@@ -135,6 +135,9 @@ def build_sections(result: dict[str, Any], rendered: str | None,
     per = sections.per_decision(result)
     if per is not None:
         out.insert(5 if fid is not None else 4, per)
+    front = sections.frontier(result)
+    if front is not None:
+        out.insert(out.index(per) + 1 if per is not None else len(out) - 1, front)
     other = sections.benches(tables)
     if other is not None:
         out.append(other)

@@ -310,3 +310,40 @@ def reproduce(result: dict[str, Any]) -> Section:
     return Section("Reproduce", [Pre(cmd), made, Table(("stage", "seconds"), rows),
                                  "Files: results.json (every number here), dataset.parquet "
                                  "(one row per case), figures/*.png."])
+
+
+#: the frontier section's rows: the named methods (the 32 fixed ones only where Pareto-optimal)
+FRONTIER_HEADER = ("method", "efficiency % (95 % CI)", "ms per case (median)",
+                   "gap to best bound %", "Pareto")
+
+
+def frontier(result: dict[str, Any]) -> Section | None:
+    """Every leftover method on one quality-time frontier, rungs S and M of the size ladder
+    (``bench frontier``, issue 22): a table and a figure per rung."""
+    stage = result.get("frontier")
+    if not stage:
+        return None
+    parts: list[Any] = []
+    for rung, by_profile in stage["rungs"].items():
+        for profile, block in by_profile.items():
+            pareto = set(block["pareto"])
+            rows = tuple(
+                (name, f"{_pct(m['efficiency_mean'])} ± {_pct(m['efficiency_ci95'])}",
+                 f"{m['ms_per_case_median']:.1f}", _pct(m["gap_to_bound_mean"]),
+                 "yes" if name in pareto else "")
+                for name, m in block["methods"].items()
+                if not name.startswith("fixed-") or name in pareto)
+            opt = block["optimum"]
+            parts.append(Table(FRONTIER_HEADER, rows,
+                               f"Rung {rung} ({block['robots']} robots, {block['tasks_mean']:.1f}"
+                               f" leftover tasks per case), {profile}: {block['cases']} "
+                               f"held-out cases; CP-SAT at {opt['limit_s']:g} s proved "
+                               f"{100 * opt['proven_fraction']:.0f} % of them."))
+        parts.append(Figure(f"figures/frontier_{rung}.png",
+                            f"Rung {rung}: efficiency against ms per case (log), every method "
+                            "a point, the Pareto front drawn."))
+    exps = stage.get("cost_exponents") or {}
+    parts.append("Fitted cost exponents (ms per case against leftover tasks): " + ", ".join(
+        f"{k} {v:.2f}" if isinstance(v, int | float) else f"{k} –" for k, v in exps.items())
+        + ". `assemblyzoo bench frontier` runs the full sizes (README).")
+    return Section("Size ladder: every method on one frontier", parts)

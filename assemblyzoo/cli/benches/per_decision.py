@@ -15,6 +15,7 @@ from assemblyzoo.cli.common import (
     positive_int,
     progress_enabled,
     refuse_option,
+    rung_arg,
     seed_int,
 )
 from assemblyzoo.training.experiments import per_decision_bench as lib
@@ -26,6 +27,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="failure profile set")
     parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
     parser.add_argument("--seed", type=seed_int, default=d.seed, help="dataset seed")
+    parser.add_argument("--rung", type=rung_arg, default=d.rung, metavar="S|M|L|XL|pairs=P",
+                        help="size-ladder rung of every case (default S, the mock wing; "
+                             "docs/wing-cell.md#size-ladder)")
     parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
                         help="training cases, disjoint from the held-out")
     parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
@@ -57,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         args.optimum_limit)
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                                  args.dagger_iterations, args.optimum_cases,
-                                 limit, rl_steps=args.rl_steps)
+                                 limit, rl_steps=args.rl_steps, rung=args.rung)
     result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
         params, progress_enabled(args), backend))
     result.pop("_example")
