@@ -11,7 +11,11 @@ policies do not import envs).
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_TOOL_LAYOUT", "FEATURES", "TOOL_LAYOUTS"]
+__all__ = ["CH5_PROFILE_NAMES", "DEFAULT_TOOL_LAYOUT", "FEATURES", "TOOL_LAYOUTS"]
+
+#: the failure profiles of seed B Table 5.1, of every leftover case (their parameters:
+#: ``envs/wing/failures.py``); the one place they are spelt
+CH5_PROFILE_NAMES: tuple[str, ...] = ("ch5-1", "ch5-2")
 
 FEATURES: tuple[str, ...] = (
     "c1_total_failure_duration",

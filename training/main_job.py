@@ -37,6 +37,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from assemblyzoo.columns import CH5_PROFILE_NAMES
+from assemblyzoo.policies.features import efficiency_columns
 from assemblyzoo.progress import progress_bar
 from assemblyzoo.training.main_job_args import PRESETS, MainJobArgs, preset_args
 from assemblyzoo.training.main_job_summary import format_summary, headline, learned_selector
@@ -50,7 +52,7 @@ MAIN_FOREST_GRID: tuple[dict[str, Any], ...] = (
     {"portfolio_size": 32, "min_samples_leaf": 10},
 )
 #: the failure profiles of seed B Table 5.1
-PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
+PROFILES: tuple[str, ...] = CH5_PROFILE_NAMES
 #: the stages, in order (each prints a line when it starts and ends, docs/cli.md#progress)
 STAGES: tuple[str, ...] = ("dataset", "selection", "fidelity", "per_decision", "frontier",
                            "example", "report")
@@ -204,7 +206,7 @@ def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
     """Seed B Table 5.4 on every case: baseline, SPIA over all 32 heuristics, top heuristic."""
     from assemblyzoo.training.experiments.spia_bench import THESIS, THESIS_TOP_ID
 
-    eff = frame[[f"eff_{k:02d}" for k in range(32)]].to_numpy()
+    eff = frame[efficiency_columns()].to_numpy()
     mean = eff.mean(axis=0)
     top = int(np.argmax(mean))
 

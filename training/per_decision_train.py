@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo import __version__
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.envs.wing.ladder import parse_rung, rung_case
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
 from assemblyzoo.policies.origin import PolicyOrigin
@@ -55,7 +56,7 @@ from assemblyzoo.training.single_best import case_efficiencies
 
 FORMAT = "assemblyzoo-per-decision-train-parts"
 FORMAT_VERSION = 1
-PROFILES: tuple[str, ...] = ("ch5-1", "ch5-2")
+PROFILES: tuple[str, ...] = CH5_PROFILE_NAMES
 Parts = dict[str, NDArray[Any]]  # one chunk's arrays: cases, and eff or x, y, sizes, case_rows
 __all__ = ["MANIFEST", "PerDecisionTrainArgs", "ResumeMismatchError", "train_per_decision"]
 

@@ -11,17 +11,21 @@ from __future__ import annotations
 import argparse
 import sys
 
-from assemblyzoo.cli.common import add_address_option, positive_int, seed_int
+from assemblyzoo.cli.common import add_address_option, positive_int, rung_arg, seed_int
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", choices=["spia"], help="the dataset to generate")
-    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
+    parser.add_argument("--profile", default="ch5-1", choices=CH5_PROFILE_NAMES,
                         help="failure profile set of the cases (seed B Table 5.1)")
     parser.add_argument("--cases", type=positive_int, default=1000,
                         help="leftover cases (rows)")
     parser.add_argument("--seed", type=seed_int, default=0,
                         help="dataset seed: case i uses case_seed(seed, i)")
+    parser.add_argument("--rung", type=rung_arg, default="S", metavar="S|M|L|XL|pairs=P",
+                        help="size-ladder rung of the cases (default S, the mock wing; "
+                             "docs/wing-cell.md#size-ladder)")
     parser.add_argument("--out", required=True, help="the Parquet file to write")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the chunks run: local processes or a Ray cluster")
@@ -38,10 +42,16 @@ def run(args: argparse.Namespace) -> int:
 
     from assemblyzoo.cli import interrupted
     from assemblyzoo.cli.common import check_output_file, progress_enabled
+    from assemblyzoo.envs.wing.ladder import parse_rung
     from assemblyzoo.errors import UsageError
     from assemblyzoo.progress import progress_bar
     from assemblyzoo.training.backends import make_backend
-    from assemblyzoo.training.backends.dataset import PartIssue, generate_dataset, parts_folder
+    from assemblyzoo.training.backends.dataset import (
+        PartIssue,
+        chunk_function,
+        generate_dataset,
+        parts_folder,
+    )
 
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address is for the ray backend", hint="add --backend ray")
@@ -60,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         with progress_bar(total=args.cases, enabled=progress_enabled(args),
                           desc="spia dataset", unit="cases") as bar:
             frame = generate_dataset(args.profile, args.cases, args.seed, args.out, backend,
-                                     args.resume, tick, on_issue=warn)
+                                     args.resume, tick, on_issue=warn,
+                                     chunk_fn=chunk_function(parse_rung(args.rung).cell_text))
     except (KeyboardInterrupt, SystemError) as exc:
         if not interrupted(exc):  # Ctrl-C, also inside compiled code (cli.interrupted)
             raise

@@ -23,6 +23,7 @@ from assemblyzoo.cli.common import (
     seed_int,
     write_json,
 )
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.errors import UsageError
 
 POLICY_HINT = ("use fixed:K (K in 0..31), sbs, random, alg1, a policy file PATH.json or an SB3 "
@@ -45,7 +46,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              f"one per case)")
     parser.add_argument("--seed", type=seed_int, default=0,
                         help="seed of the first episode (then seed + 1, ...) and of the policy")
-    parser.add_argument("--profile", default=None, choices=["ch5-1", "ch5-2"],
+    parser.add_argument("--profile", default=None, choices=CH5_PROFILE_NAMES,
                         help="failure profile set of the wing env's cases (default: the env's, "
                              "ch5-1)")
     parser.add_argument("--rung", type=rung_arg, default=None, metavar="S|M|L|XL|pairs=P",

@@ -28,6 +28,7 @@ from assemblyzoo.cli.common import (
     seed_int,
     write_json,
 )
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.errors import UsageError
 
 #: the fewest cases the main job takes: the selectors need training and held-out cases
@@ -60,7 +61,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                                                                 "training and held-out cases)"),
                         default=None, help=f"leftover cases, 20 %% held out (quick {d.cases}, "
                                            f"paper {PRESETS['paper']['cases']})")
-    parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
+    parser.add_argument("--profile", default=d.profile, choices=CH5_PROFILE_NAMES,
                         help="failure profile set (seed B Table 5.1)")
     parser.add_argument("--seed", type=seed_int, default=d.seed, help="one seed for everything")
     parser.add_argument("--cell", default=d.cell,

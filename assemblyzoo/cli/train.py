@@ -18,6 +18,7 @@ from assemblyzoo.cli.common import (
     rung_arg,
     seed_int,
 )
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 
 #: MaskablePPO timesteps of ``train per-decision --rl-out`` unless ``--rl-steps``
 RL_STEPS = 40_000
@@ -48,7 +49,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                                             "values (JSON)",
                        description="Train the per-decision heuristic policy of issue 14 on "
                                    "seeded leftover cases and write it as a JSON file.")
-    q.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
+    q.add_argument("--profile", default="ch5-1", choices=CH5_PROFILE_NAMES,
                    help="failure profile set")
     q.add_argument("--cases", type=positive_int, default=200, help="training cases")
     q.add_argument("--first-case", type=non_negative_int, default=200,

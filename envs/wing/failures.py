@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.envs.wing.types import FailureInstance
 
 MIN_DRAW = 60.0  # s, every draw is clipped here (docs/wing-cell.md#failures)
@@ -41,8 +42,6 @@ CH5_PROFILES: tuple[FailureProfile, ...] = (
     FailureProfile((4123, 1643), (5498, 1205), (696, 214)),
     FailureProfile((3480, 2008), (4640, 1472), (803, 268)),
 )
-#: the names of Table 5.1's profiles, the leftover cases' profiles (the one place they are spelt)
-CH5_PROFILE_NAMES: tuple[str, ...] = ("ch5-1", "ch5-2")
 PROFILE_SETS: tuple[str, ...] = (
     tuple(f"ch4-{k}" for k in range(1, 6)) + CH5_PROFILE_NAMES
 )

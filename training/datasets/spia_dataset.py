@@ -93,13 +93,15 @@ def leftover_row(case: int, s: int, profile: str, lc: LeftoverCase, base: Baseli
                baseline_makespan=float(base.makespan.max()))
     threshold = lc.problem.threshold
     bad = int(separation_violations(base.timelines, threshold) > 0)
-    for k in range(N_HEURISTICS):
+    columns = zip(efficiency_columns(), heuristic_columns("tool_changes"),
+                  heuristic_columns("makespan"), strict=True)
+    for k, (eff, changes, makespan) in enumerate(columns):
         r = spia(lc.problem, k)
         if not r.complete:
             raise RuntimeError(f"SPIA heuristic {k} left tasks unscheduled on case {case}")
-        row[f"eff_{k:02d}"] = efficiency_eq_5_3(lc, r.makespan, r.tool_changes)
-        row[f"tool_changes_{k:02d}"] = int(r.tool_changes.sum())
-        row[f"makespan_{k:02d}"] = float(r.makespan.max())
+        row[eff] = efficiency_eq_5_3(lc, r.makespan, r.tool_changes)
+        row[changes] = int(r.tool_changes.sum())
+        row[makespan] = float(r.makespan.max())
         bad += int(separation_violations(r.timelines, threshold) > 0)
     row["n_tasks"] = len(lc.problem.cities)
     row["separation_violations"] = bad

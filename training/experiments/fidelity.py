@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
+from assemblyzoo.policies.features import efficiency_columns
 
 Z95 = 1.959964  # two-sided 95 % normal quantile
 
@@ -40,7 +40,7 @@ def profile_tables(frame: pd.DataFrame, profile: str, seed: int, tool_layout: st
         makespan_decomposition,
     )
 
-    eff = frame[[f"eff_{k:02d}" for k in range(N_HEURISTICS)]].to_numpy()
+    eff = frame[efficiency_columns()].to_numpy()
     mean = eff.mean(axis=0)
     top = int(np.argmax(mean))
     n = len(frame)

@@ -194,8 +194,8 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
         if cloned is not None:  # its efficiency only: the clone PPO starts from
             eff["learned_rl_warm_start"] = Method("learned_rl_warm_start", "sb3").run(
                 case, context).efficiency
-        results = {k: done[k].schedule for k in ("sbs", "rollout", "learned_il", "learned_rl")
-                   if k in done}
+        learners = ("sbs", "rollout", "learned_il", "learned_rl")
+        results: dict[str, Any] = {k: done[k].schedule for k in learners if k in done}
         all32 = _all_fixed(case) if c == 0 or c < args.optimum_cases else []
         row: dict[str, Any] = {"case": c, "eff": eff, "ms": ms}
         if c == 0:
@@ -213,9 +213,10 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
 
 def _all_fixed(case: Any) -> list[float]:
     """Eq. 5.3 efficiency of every fixed heuristic on ``case`` (the VBS is their best)."""
+    from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
     from assemblyzoo.planners.scheduling.spia import spia
 
-    return [_efficiency(case, spia(case.problem, k)) for k in range(32)]
+    return [_efficiency(case, spia(case.problem, k)) for k in range(N_HEURISTICS)]
 
 
 def _chunks(n: int, size: int) -> list[tuple[int, int]]:

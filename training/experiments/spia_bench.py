@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from assemblyzoo.envs.wing.geometry import DEFAULT_TOOL_LAYOUT
+from assemblyzoo.policies.features import efficiency_columns
 from assemblyzoo.progress import progress_bar
 
 #: the Ch. 5 case model's defaults (``spia_case.DEFAULT_START_TOOL``, ``DEFAULT_RELEGATION``;
@@ -205,10 +206,9 @@ def ceiling(profile: str, seed: int, cases: int, options: CaseOptions | str = DE
 def fit_quality(frame: Any) -> dict[str, float]:
     """Table 5.5 at lambda = 0 on the seven Table 5.3 variables, both R^2 definitions."""
     from assemblyzoo.envs.wing.features import FEATURES
-    from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
     from assemblyzoo.policies.sparse_regression import SparseEfficiencyModel
 
-    eff = frame[[f"eff_{k:02d}" for k in range(N_HEURISTICS)]].to_numpy()
+    eff = frame[efficiency_columns()].to_numpy()
     model = SparseEfficiencyModel(threshold=0.0).fit(frame[list(FEATURES)].to_numpy(), eff)
     return {"r2_mean": float(model.r2_.mean()), "r2_pooled": float(model.r2_pooled_)}
 
@@ -251,7 +251,7 @@ def run_benchmark(args: SpiaBenchArgs, progress: bool = False, backend: Any = No
         frame = generate_dataset(profile, cases, seed, backend=backend, progress=bar.update,
                                  chunk_fn=functools.partial(bench_chunk, options=options))
     dataset_s = time.perf_counter() - t0
-    eff = frame[[f"eff_{k:02d}" for k in range(32)]].to_numpy()
+    eff = frame[efficiency_columns()].to_numpy()
     mean = eff.mean(axis=0)
     ranking = [int(k) for k in np.argsort(-mean, kind="stable")]
     top = ranking[0]

@@ -16,6 +16,7 @@ import pandas as pd
 
 from assemblyzoo.envs.wing.types import TOOLS, WingCell
 from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT, Timeline
+from assemblyzoo.policies.features import efficiency_columns
 
 TOOL_COLOURS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e")  # per TOOLS entry
 ROBOT_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
@@ -43,7 +44,7 @@ def efficiency_distributions(frame: pd.DataFrame, table: dict[str, Any],
     """Box plots of per-case efficiency per method (thesis min / mean / max beside), and the
     mean efficiency of each of the 32 heuristics."""
     plt = _plt()
-    eff = frame[[f"eff_{k:02d}" for k in range(32)]].to_numpy()
+    eff = frame[efficiency_columns()].to_numpy()
     top = table["methods"]["spia_top"]["heuristic_id"]
     pos = np.asarray(test_selector["test_cases"], dtype=np.int64)  # row positions
     sbs = test_selector["sbs_heuristic"]
@@ -77,7 +78,7 @@ def efficiency_distributions(frame: pd.DataFrame, table: dict[str, Any],
     colours = ["#bbbbbb"] * 32
     colours[top] = "#1f77b4"
     thesis_top = thesis.get("top_heuristic_id")
-    bx.bar(range(32), mean, color=colours)
+    bx.bar(range(len(mean)), mean, color=colours)
     if thesis_top is not None:
         bx.bar([thesis_top], [mean[thesis_top]], color="none", edgecolor="#d62728", lw=1.5,
                label=f"thesis top M{thesis_top + 1} = id {thesis_top}")

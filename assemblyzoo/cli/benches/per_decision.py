@@ -18,12 +18,13 @@ from assemblyzoo.cli.common import (
     rung_arg,
     seed_int,
 )
+from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.training.experiments import per_decision_bench as lib
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     d = lib.PerDecisionArgs()
-    parser.add_argument("--profile", default=d.profile, choices=["ch5-1", "ch5-2"],
+    parser.add_argument("--profile", default=d.profile, choices=CH5_PROFILE_NAMES,
                         help="failure profile set")
     parser.add_argument("--cases", type=positive_int, default=d.cases, help="held-out cases")
     parser.add_argument("--seed", type=seed_int, default=d.seed, help="dataset seed")

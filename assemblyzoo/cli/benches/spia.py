@@ -15,7 +15,7 @@ from assemblyzoo.cli.common import (
     progress_enabled,
     seed_int,
 )
-from assemblyzoo.columns import DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
+from assemblyzoo.columns import CH5_PROFILE_NAMES, DEFAULT_TOOL_LAYOUT, TOOL_LAYOUTS
 
 #: ``envs/wing/spia_case.START_TOOL_RULES`` and its default, and the keys of its ``RELEGATION``
 #: and their default, spelled here so that the parser imports no numpy stack (a test checks
@@ -27,7 +27,7 @@ DEFAULT_RELEGATION = "on"
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--profile", default="ch5-1", choices=["ch5-1", "ch5-2"],
+    parser.add_argument("--profile", default="ch5-1", choices=CH5_PROFILE_NAMES,
                         help="failure profile set (seed B Table 5.1)")
     parser.add_argument("--cases", type=positive_int, default=1000, help="leftover cases")
     parser.add_argument("--seed", type=seed_int, default=0, help="dataset seed")
