@@ -12,9 +12,14 @@ from assemblyzoo.training.rl import RLArgs, train
 
 
 @pytest.mark.slow
-def test_maskable_ppo_smoke__trains_saves_reloads_and_predicts_the_same(tmp_path):
+def test_maskable_ppo_smoke__trains_saves_reloads_and_predicts_the_same(tmp_path, monkeypatch):
     from sb3_contrib import MaskablePPO
 
+    from assemblyzoo.training import single_best as sb
+
+    # the SBS of 3 training cases, not the default 200 (20 s): what it is, is not tested here
+    monkeypatch.setattr(sb, "DEFAULT_CASES", sb.TrainingCases(seed=0, first_case=200,
+                                                              n_cases=3))
     result = train(RLArgs(steps=128, n_steps=64, out=str(tmp_path), eval_episodes=3))
     assert (tmp_path / "model.zip").exists()
     saved = json.loads((tmp_path / "evaluation.json").read_text())

@@ -249,8 +249,9 @@ def no_leftover_cell(tmp_path_factory) -> str:
 @pytest.mark.parametrize("method", ["spia", "rollout", "two-stage"])
 def test_cli_schedule__a_case_without_leftovers_writes_null_eq_5_3(tmp_path, no_leftover_cell,
                                                                    method):
+    base = ("--base", "5") if method == "rollout" else ()  # not the default SBS's 20 s
     doc = exported_schedule(tmp_path / "s.json", "--method", method, "--cell-file",
-                            no_leftover_cell, "--seed", "0")
+                            no_leftover_cell, "--seed", "0", *base)
     assert doc["metrics"]["cities"] == 0 and doc["metrics"]["efficiency"] > 0.9
     assert doc["metrics"].get("efficiency_eq_5_3", None) is None
 
