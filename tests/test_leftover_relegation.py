@@ -186,3 +186,69 @@ def test_bench_two_stage__reports_sales_and_cities_and_takes_the_overlap_fractio
 def test_plan_params__rejects_a_share_outside_0_1_or_a_negative_distance(kwargs):
     with pytest.raises(ValueError):
         PlanParams(**kwargs)
+
+
+def _axial_reference(x, y, owner, start_x):
+    """``axial_sequences`` robot by robot: its cities sorted by (x, y), rotated at start_x."""
+    out = []
+    for r in range(len(start_x)):
+        idx = np.flatnonzero(owner == r)
+        idx = idx[np.lexsort((y[idx], x[idx]))]
+        k = int(np.searchsorted(x[idx], start_x[r] - 1e-9))
+        out.append([int(c) for c in np.concatenate((idx[k:], idx[:k]))])
+    return out
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_axial_sequences__one_sort_equals_a_sort_per_robot(seed):
+    from assemblyzoo.planners.scheduling.leftover import _top_sequences, axial_sequences
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 30))
+    x = rng.integers(0, 6, n).astype(float)  # ties in x and in (x, y)
+    y = rng.integers(0, 3, n).astype(float)
+    owner = rng.integers(-1, 5, n)
+    start = rng.choice(np.r_[x, -math.inf, 2.5], 4)
+    assert axial_sequences(x, y, owner, start) == _axial_reference(x, y, owner, start)
+    first = rng.random(n) < 0.3
+    alone = np.where(owner == 1, 1, -1)
+    for f in (None, first):
+        top = _top_sequences(x, y, alone, f)
+        for xs in np.r_[x, start]:
+            assert top(xs) == extended_part_sequences(x, y, alone, np.array([xs]), f)[1]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cities__pieces_and_ability_equal_a_city_at_a_time(seed):
+    """``make_cities``' pieces are each run cut where its member or tool changes, then
+    ``np.array_split`` into at most max_city_holes; ``city_ability`` each city's ``all``."""
+    from assemblyzoo.envs.wing.cities import _split, city_ability, structural_members
+
+    plan = plan_for(1 + seed % 5)
+    cell = plan.cell
+    rng = np.random.default_rng(seed)
+    member = structural_members(cell)
+    runs = [rng.choice(cell.n_holes, int(rng.integers(0, 40)), replace=False)
+            for _ in range(12)]
+    for max_holes in (1, 3, 16):
+        for run, pieces in zip(runs, _split(runs, member, cell.tool, max_holes), strict=True):
+            want = [] if len(run) == 0 else [
+                b for p in np.split(run, np.flatnonzero((member[run][1:] != member[run][:-1])
+                                                        | (cell.tool[run][1:]
+                                                           != cell.tool[run][:-1])) + 1)
+                for b in np.array_split(p, -(-len(p) // max_holes))]
+            assert [q.tolist() for q in pieces] == [q.tolist() for q in want]
+    ability = cell.ability()
+    holes = tuple(runs) + (np.empty(0, np.int64),)
+    assert np.array_equal(city_ability(ability, holes, cell.n_robots),
+                          [[ability[k, h].all() for h in holes] for k in range(cell.n_robots)])
+
+
+@pytest.mark.parametrize("coa", [1, 3])
+def test_nominal_plan__holds_the_band_blocks_every_case_cuts_the_same(coa):
+    from assemblyzoo.envs.wing.middle_spar import band_blocks
+
+    plan = plan_for(coa)
+    want = band_blocks(plan.cell, plan.relegated, plan.params.max_city_holes)
+    assert [b.tolist() for b in plan.band_blocks] == [b.tolist() for b in want] and want
+    assert _spanwise_plan(coa).band_blocks == ()

@@ -86,3 +86,57 @@ def test_schedule_rollout_export__passes_the_checker_and_matches_the_planner(tmp
     assert main(["schedule", "wing", "--method", "rollout", "--base", "40", "--out",
                  str(tmp_path / "x.json")]) == 2  # error: ... --base ... (cli.main)
     assert not (tmp_path / "x.json").exists()
+
+
+def _plain_rollout(p, params):
+    """The one-step fortified rollout with every completion played (no reuse; the
+    reference): (choices, cost, completions)."""
+    from assemblyzoo.planners.scheduling.rollout import (
+        _finish,
+        _limit,
+        candidate_order,
+        distinct_outcomes,
+    )
+    from assemblyzoo.planners.scheduling.spia import SpiaAuction, result_of
+
+    base, order, limit = (candidate_order(params.base, params.candidates)[0],
+                          candidate_order(params.base, params.candidates), _limit(p))
+    best, completions, choices = None, 0, []
+
+    def record(a, played):
+        nonlocal best
+        cost = cost_of(result_of(a))
+        if best is None or cost < best[0]:
+            best = (cost, played)
+        return cost
+
+    a = SpiaAuction(p)
+    while not a.done and len(choices) < limit:
+        if params.budget is not None and completions >= params.budget:
+            choices += _finish(a, base, limit - len(choices))
+            break
+        outcomes = distinct_outcomes(a, order)
+        chosen, chosen_cost = outcomes[0], None
+        if len(outcomes) > 1:
+            for nxt, k in outcomes:
+                done = nxt.copy()
+                completions += 1
+                cost = record(done, choices + [k] + _finish(done, base, limit))
+                if chosen_cost is None or cost < chosen_cost:
+                    chosen, chosen_cost = (nxt, k), cost
+        a.__dict__.update(chosen[0].__dict__)
+        choices.append(chosen[1])
+    own = record(a, choices)
+    return best[1], best[0], completions, best[0] < own
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_rollout__reusing_played_completions_equals_playing_every_one(seed):
+    p = generate_case("ch5-2" if seed % 2 else "ch5-1", 200 + seed).problem
+    for params in (RolloutParams(base=7), RolloutParams(base=5, budget=9),
+                   RolloutParams(base=27, candidates=(3, 27, 9, 16))):
+        ro = rollout(p, params)
+        choices, cost, completions, fortified = _plain_rollout(p, params)
+        assert list(ro.choices) == choices and cost_of(ro.result) == cost
+        assert ro.stats.completions == completions
+        assert ro.stats.improved_by_fortification == fortified

@@ -226,3 +226,90 @@ def test_auction_copy__stepped_alike_equals_the_original_and_shares_no_state(see
     assert a.stats == b.stats
     for ta, tb in zip(ra.timelines, rb.timelines, strict=True):
         assert np.array_equal(ta.start, tb.start) and np.array_equal(ta.task, tb.task)
+
+
+def _random_states(seed, steps=60):
+    """(auction, bidder) at every decision of a run with random heuristics on a Ch. 5 case."""
+    from assemblyzoo.envs.wing.spia_case import generate_case
+
+    a = SpiaAuction(generate_case("ch5-2" if seed % 2 else "ch5-1", seed).problem)
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        if a.done:
+            break
+        yield a, a.next_bidder()
+        a.step(Heuristic.from_id(int(rng.integers(32))))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_item_placements__equal_pruned_placements(seed):
+    from assemblyzoo.planners.scheduling.spia_kernels import item_placements
+
+    for a, j in _random_states(seed):
+        kind, task, _, _ = a._cached(j)
+        tools = a.problem.cities.tool
+        item_tool = [int(tools[t]) if k == TASK else -1 for k, t in zip(kind, task, strict=True)]
+        for tool in sorted(set(tools.tolist())):
+            assert np.array_equal(item_placements(kind, task, tools, tool),
+                                  pruned_placements(item_tool, tool))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_layer_bid__equals_best_bid_on_the_layer_with_numpy_inputs(seed):
+    """The one-call round equals Alg. 2 lines 12-20 prepared step by step in numpy."""
+    from assemblyzoo.planners.scheduling.heuristics import PRIORITY_BETA
+    from assemblyzoo.planners.scheduling.spia import W_CAP
+    from assemblyzoo.planners.scheduling.spia_kernels import best_bid, layer_bid
+
+    for a, j in _random_states(seed):
+        r, p = a.robots[j], a.problem
+        layer = a.local_layer(j, r.layer)
+        if r.layer < 0 or len(layer) == 0:
+            continue
+        kind, task, rows, _ = a._cached(j)
+        cat, ptr = a._all_timelines()
+        tools = p.cities.tool
+        positions = pruned_placements(
+            [int(tools[t]) if k == TASK else -1 for k, t in zip(kind, task, strict=True)],
+            r.layer)
+        c = p.cities
+        for b2 in (1, 2):
+            ov = p.overlap[layer]
+            beta = np.where(ov == (ov.min() if b2 == 1 else ov.max()), PRIORITY_BETA, 1.0)
+            k, q, bid, blocking = best_bid(p.t0, rows[5], rows[2], rows[3], rows[4],
+                                           c.service_time[layer], c.x[layer], c.y[layer],
+                                           c.radius[layer], beta, positions, cat[:5], ptr, j,
+                                           p.threshold, W_CAP)
+            got = layer_bid(p.t0, kind, task, rows, a._static[(j, r.layer)], a.remaining,
+                            a._rows, tools, a._overlap, r.layer, b2 == 1, PRIORITY_BETA, cat,
+                            ptr, j, p.threshold, W_CAP)
+            want = ((int(layer[k]), int(positions[q])) if k >= 0 else (-1, -1))
+            assert (got[0], got[1]) == want and got[2] == bid
+            assert got[3].tolist() == np.flatnonzero(blocking).tolist()
+            assert got[4] == len(layer) * len(positions)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_auction_counters__equal_what_the_remaining_mask_says(seed):
+    """The layer counts and overlap sums kept per purchase, the makespans cached per version
+    and the tasks left equal their recomputation from the auction's state."""
+    for a, _ in _random_states(seed, steps=400):
+        p = a.problem
+        assert a.done == (not a.remaining.any() or not a.buyers)
+        for (j, t), n in a._count.items():
+            layer = a.local_layer(j, t)
+            assert n == len(layer) and a._overlap_sum[(j, t)] == int(p.overlap[layer].sum())
+        for r in a.robots:
+            assert r.makespan == float(sum(r.dur))
+
+
+def test_robot_clone__copies_every_field_and_shares_no_list():
+    import dataclasses
+
+    from assemblyzoo.planners.scheduling.spia import _Robot
+
+    r = _Robot([TASK], [3], [10.0], 1, 2, 1, {0}, 5.0, 2.0, 1, True, None, 4, 10.0, 4)
+    c = r.clone()
+    assert all(getattr(c, f.name) == getattr(r, f.name) for f in dataclasses.fields(_Robot))
+    assert c.kind is not r.kind and c.task is not r.task and c.dur is not r.dur
+    assert c.tried is not r.tried

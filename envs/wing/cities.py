@@ -13,6 +13,7 @@ schedulers read are one ``CitySet`` (planners/scheduling/city_set.py), ``Cities.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 
@@ -47,9 +48,16 @@ class Cities:
 
 def city_ability(hole_ability: NDArray[np.bool_], holes: tuple[NDArray[np.int64], ...],
                  n_robots: int) -> NDArray[np.bool_]:
-    """(n_robots, n_c): robot k reaches every hole of each city of ``holes``."""
-    return np.array([[hole_ability[k, h].all() for h in holes] for k in range(n_robots)],
-                    dtype=bool).reshape(n_robots, -1)
+    """(n_robots, n_c): robot k reaches every hole of each city of ``holes``.
+
+    Counted in one pass over the cities' holes side by side: a robot reaches a city when none
+    of its holes is out of reach (an empty city: always)."""
+    flat = np.concatenate([np.asarray(h, np.int64).reshape(-1) for h in holes]) if holes \
+        else np.empty(0, np.int64)
+    ptr = np.cumsum([0] + [np.size(h) for h in holes])
+    missed = np.zeros((n_robots, len(flat) + 1), dtype=np.int64)
+    np.cumsum(~hole_ability[:n_robots, flat], axis=1, out=missed[:, 1:])
+    return missed[:, ptr[1:]] == missed[:, ptr[:-1]]
 
 
 def structural_members(cell: WingCell) -> NDArray[np.int64]:
@@ -61,18 +69,41 @@ def structural_members(cell: WingCell) -> NDArray[np.int64]:
     return per_element[cell.element] if len(per_element) else np.zeros(cell.n_holes, np.int64)
 
 
-def _split(run: NDArray[np.int64], member: NDArray[np.int64], tool: NDArray[np.int64],
-           max_holes: int) -> list[NDArray[np.int64]]:
-    """Split a run of holes where the structural member or the tool changes (seed B §6.2.1,
-    §5.5.1), then evenly into pieces of at most ``max_holes``."""
-    if len(run) == 0:
-        return []
-    cuts = np.flatnonzero((member[run][1:] != member[run][:-1])
-                          | (tool[run][1:] != tool[run][:-1])) + 1
-    out = []
-    for piece in np.split(run, cuts):
-        n_chunks = -(-len(piece) // max_holes)
-        out.extend(np.array_split(piece, n_chunks))
+def _split(runs: list[NDArray[np.int64]], member: NDArray[np.int64], tool: NDArray[np.int64],
+           max_holes: int) -> list[list[NDArray[np.int64]]]:
+    """Per run of holes, its pieces: the run split where the structural member or the tool
+    changes (seed B §6.2.1, §5.5.1), then evenly into pieces of at most ``max_holes`` as
+    ``np.array_split`` splits (the first n % chunks one hole longer than the rest).
+
+    The changes are found for all runs at once, over the runs side by side (a change between
+    the end of one run and the start of the next is no cut)."""
+    flat = np.concatenate(runs) if runs else np.empty(0, np.int64)
+    m, t = member[flat], tool[flat]
+    changes = (np.flatnonzero((m[1:] != m[:-1]) | (t[1:] != t[:-1])) + 1).tolist()
+    out: list[list[NDArray[np.int64]]] = []
+    lo, c = 0, 0
+    for run in runs:
+        hi = lo + len(run)
+        while c < len(changes) and changes[c] <= lo:
+            c += 1  # a change at a run's first hole is between two runs
+        bounds = [lo]
+        while c < len(changes) and changes[c] < hi:
+            bounds.append(changes[c])
+            c += 1
+        bounds.append(hi)
+        pieces = []
+        for a, b in itertools.pairwise(bounds):
+            if b == a:
+                continue  # an empty run
+            chunks = -(-(b - a) // max_holes)
+            size, longer = divmod(b - a, chunks)
+            at = a
+            for i in range(chunks):
+                k = size + (i < longer)
+                pieces.append(flat[at:at + k])
+                at += k
+        out.append(pieces)
+        lo = hi
     return out
 
 
@@ -82,8 +113,10 @@ def make_cities(cell: WingCell, runs: list[tuple[int, NDArray[np.int64]]],
     (one flag per run) marks the runs of their owner's extended part (§3.3.1)."""
     member = structural_members(cell)
     holes, owner, first = [], [], []
-    for n, (robot, run) in enumerate(runs):
-        for piece in _split(np.asarray(run, np.int64), member, cell.tool, max_city_holes):
+    split = _split([np.asarray(run, np.int64).reshape(-1) for _, run in runs], member, cell.tool,
+                   max_city_holes)
+    for n, ((robot, _), pieces) in enumerate(zip(runs, split, strict=True)):
+        for piece in pieces:
             holes.append(piece)
             owner.append(robot)
             first.append(bool(extended[n]) if extended is not None else False)

@@ -118,16 +118,20 @@ def _city_timeline(cities: Cities, seq: list[int], start: NDArray[np.float64], t
     """Task intervals of ``seq`` at ``start`` with pulled-out waits filling the gaps."""
     c, s = cities.sites, np.asarray(seq, dtype=np.int64)
     end = start + c.service_time[s]
-    prev = np.r_[t0, end[:-1]]
+    prev = np.concatenate(([t0], end[:-1]))
     gap = start > prev + 1e-9
     k = int(gap.sum())
     nan = np.full(k, np.nan)
-    st = np.r_[start, prev[gap]]
+    st = np.concatenate((start, prev[gap]))
     o = np.argsort(st, kind="stable")
-    return Timeline(st[o], np.r_[end, start[gap]][o], np.r_[c.x[s], nan][o],
-                    np.r_[c.y[s], nan][o], np.r_[c.radius[s], np.zeros(k)][o],
-                    np.r_[np.full(len(s), TASK, np.int8), np.full(k, WAIT, np.int8)][o],
-                    np.r_[CITY_ID_BASE + s, np.full(k, -1)][o].astype(np.int64))
+
+    def cat(tasks: NDArray, waits: NDArray) -> NDArray:  # the tasks' then the waits' rows
+        return np.concatenate((tasks, waits))[o]
+
+    return Timeline(st[o], cat(end, start[gap]), cat(c.x[s], nan), cat(c.y[s], nan),
+                    cat(c.radius[s], np.zeros(k)),
+                    cat(np.full(len(s), TASK, np.int8), np.full(k, WAIT, np.int8)),
+                    cat(CITY_ID_BASE + s, np.full(k, -1, np.int64)))
 
 
 def _finish(plan: NominalPlan, method: str, nominal: tuple[Timeline, ...],

@@ -143,6 +143,9 @@ class NominalPlan:
     extended_labels: NDArray[np.int64]  # (n,) robot of each hole's extended partition
     offset: OffsetSchedule  # nominal sequences (indices into the cell's holes)
     leftover_start_x: NDArray[np.float64]  # (R,) ft, where each robot starts its leftover sweep
+    #: the relegated middle spar's cities as hole groups (``middle_spar.band_blocks``, the
+    #: same in every case); () unless the middle spar is relegated
+    band_blocks: tuple[NDArray[np.int64], ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,7 +270,8 @@ def nominal_plan(cell: WingCell, params: PlanParams | None = None) -> NominalPla
         start_x[1::2] = cuts  # the leftover offset x_s,i of the failure-free band
     elif relegated.any():
         extended[relegated] = region[relegated]
-    return NominalPlan(cell, params, relegated, extended, offset, start_x)
+    blocks = tuple(ms.band_blocks(cell, relegated, params.max_city_holes)) if spar else ()
+    return NominalPlan(cell, params, relegated, extended, offset, start_x, blocks)
 
 
 def _spar_blocks(block: int) -> ms.Pick:
@@ -324,13 +328,13 @@ def _merge(cell: WingCell, holes: NDArray[np.int64], start: NDArray[np.float64],
            end: NDArray[np.float64], extra: list[tuple[float, float, int]]) -> Timeline:
     """Task intervals of ``holes`` plus pulled-out intervals (NaN position), sorted by start."""
     n, k = len(holes), len(extra)
-    s = np.r_[start, [e[0] for e in extra]]
-    e = np.r_[end, [e[1] for e in extra]]
+    s = np.concatenate((start, np.array([e[0] for e in extra], np.float64)))
+    e = np.concatenate((end, np.array([e[1] for e in extra], np.float64)))
     nan = np.full(k, np.nan)
-    x = np.r_[cell.x[holes], nan]
-    y = np.r_[cell.y[holes], nan]
-    kind = np.r_[np.zeros(n, np.int8), np.array([e[2] for e in extra], np.int8)]
-    task = np.r_[cell.hole_id[holes], np.full(k, -1)].astype(np.int64)
+    x = np.concatenate((cell.x[holes], nan))
+    y = np.concatenate((cell.y[holes], nan))
+    kind = np.concatenate((np.zeros(n, np.int8), np.array([e[2] for e in extra], np.int8)))
+    task = np.concatenate((cell.hole_id[holes], np.full(k, -1, np.int64)))
     o = np.argsort(s, kind="stable")
     return Timeline(s[o], e[o], x[o], y[o], np.zeros(n + k), kind[o], task[o])
 
@@ -373,7 +377,7 @@ def leftover_cities(plan: NominalPlan, skipped_runs: tuple[tuple[int, NDArray[np
 def _with_band(plan: NominalPlan, runs: list[tuple[int, NDArray[np.int64]]]) -> Cities:
     """``leftover_cities`` of the middle-spar reading (its docstring)."""
     cell, params = plan.cell, plan.params
-    blocks = ms.band_blocks(cell, plan.relegated, params.max_city_holes)
+    blocks = plan.band_blocks
     band_runs = [(int(plan.extended_labels[b[0]]), b) for b in blocks]
     cities = make_cities(cell, runs + band_runs, params.max_city_holes,
                          extended=[False] * len(runs) + [True] * len(band_runs))

@@ -86,8 +86,8 @@ def placement_profile(m: CitySchedule, seqs: list[list[int]], buyer: int, city: 
     ``seller`` names the robot whose sequence changed too (its pairs with the robots other
     than the buyer are included in every w_l); pairs untouched by the move are not re-checked.
     """
-    arrays = [sequence_arrays(m, s, float(m.t0[k])) for k, s in enumerate(seqs)]
     others = [k for k in range(len(seqs)) if k != buyer]
+    arrays = {k: sequence_arrays(m, seqs[k], float(m.t0[k])) for k in others}
     ptr = np.cumsum([0] + [len(arrays[k][0]) for k in others]).astype(np.int64)
     cat = [np.concatenate([arrays[k][f] for k in others]) if others else np.empty(0)
            for f in range(5)]

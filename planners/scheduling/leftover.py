@@ -56,7 +56,9 @@ DECISIONS where the text leaves a choice:
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,13 +93,17 @@ class LeftoverStats:
 
 def axial_sequences(x: NDArray[np.float64], y: NDArray[np.float64], owner: NDArray[np.int64],
                     start_x: NDArray[np.float64]) -> list[list[int]]:
-    """Per robot, its cities in axial order from ``start_x[r]`` (ft), wrapping round (§3.2.2)."""
+    """Per robot, its cities in axial order from ``start_x[r]`` (ft), wrapping round (§3.2.2).
+
+    One stable sort by (owner, x, y) gives every robot's axial order (ties by city index)."""
+    order = np.lexsort((y, x, owner))
+    bounds = np.searchsorted(owner[order], np.arange(len(start_x) + 1), side="left").tolist()
+    cities, xs = order.tolist(), x[order].tolist()
     sequences: list[list[int]] = []
     for r in range(len(start_x)):
-        idx = np.flatnonzero(owner == r)
-        idx = idx[np.lexsort((y[idx], x[idx]))]
-        k = int(np.searchsorted(x[idx], start_x[r] - 1e-9))
-        sequences.append([int(c) for c in np.r_[idx[k:], idx[:k]]])
+        lo, hi = bounds[r], bounds[r + 1]
+        k = bisect.bisect_left(xs, float(start_x[r]) - 1e-9, lo, hi)  # np.searchsorted's
+        sequences.append(cities[k:hi] + cities[lo:k])
     return sequences
 
 
@@ -116,6 +122,23 @@ def extended_part_sequences(x: NDArray[np.float64], y: NDArray[np.float64],
     head = axial_sequences(x, y, np.where(first, owner, -1), np.full(len(start), -math.inf))
     tail = axial_sequences(x, y, np.where(first, -1, owner), start)
     return [h + t for h, t in zip(head, tail, strict=True)]
+
+
+def _top_sequences(x: NDArray[np.float64], y: NDArray[np.float64], alone: NDArray[np.int64],
+                   first: NDArray[np.bool_] | None) -> Callable[[float], list[int]]:
+    """``xs -> extended_part_sequences(x, y, alone, [xs], first)[1]``: the sequence of the
+    top robot of a pair (robot 1 of ``alone``) for each candidate offset x_s,i, its cities
+    sorted once and the axial order rotated at x_s,i per candidate."""
+    none = np.full(2, -math.inf)
+    head = [] if first is None else axial_sequences(x, y, np.where(first, alone, -1), none)[1]
+    gray = axial_sequences(x, y, alone if first is None else np.where(first, -1, alone), none)[1]
+    gray_x = x[gray].tolist()
+
+    def sequence(xs: float) -> list[int]:
+        k = bisect.bisect_left(gray_x, float(xs) - 1e-9)  # as ``axial_sequences`` rotates
+        return head + gray[k:] + gray[:k]
+
+    return sequence
 
 
 def _extended(x: NDArray[np.float64], owner: NDArray[np.int64], offsets: NDArray[np.float64],
@@ -144,8 +167,15 @@ def offset_conditions(service_time: NDArray[np.float64], x: NDArray[np.float64],
                       ) -> NDArray[np.bool_]:
     """(m, 3) bool: conditions (ii), (iii), (iv) of §3.3.1 per pair (see module); (iv) of the
     last pair is True."""
-    m = len(offsets)
     t = extended_times(service_time, x, owner, offsets, first)
+    return _conditions(t, x, owner, offsets, threshold, first)
+
+
+def _conditions(t: NDArray[np.float64], x: NDArray[np.float64], owner: NDArray[np.int64],
+                offsets: NDArray[np.float64], threshold: float,
+                first: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
+    """``offset_conditions`` given ``t``, the ``extended_times`` of the same arguments."""
+    m = len(offsets)
     out = np.ones((m, 3), dtype=bool)
     for i, xs in enumerate(offsets):
         xb = x[owner == 2 * i]
@@ -180,18 +210,22 @@ def choose_offsets(m: CitySchedule, owner: NDArray[np.int64], start_x: NDArray[n
     seqs = extended_part_sequences(cs.x, cs.y, owner, offsets, first)
     arrays = [sequence_arrays(m, s, float(m.t0[k])) for k, s in enumerate(seqs)]
     gray = np.ones(len(owner), bool) if first is None else ~first
+    # with ``first`` the extended parts, and so their times, do not depend on the offsets
+    fixed = None if first is None else extended_times(cs.service_time, cs.x, owner, offsets,
+                                                       first)
     for _ in range(N_SEARCH_PASSES):
         for i in range(n_pairs):
             top = 2 * i + 1
             best: tuple[tuple[float, ...], float, tuple[NDArray[np.float64], ...]] | None = None
-            for xs in np.unique(np.r_[cs.x[(owner == top) & gray], start_x[top]]):
+            candidates = np.concatenate((cs.x[(owner == top) & gray], start_x[top:top + 1]))
+            top_sequence = _top_sequences(cs.x, cs.y, np.where(owner == top, 1, -1), first)
+            for xs in np.unique(candidates):
                 trial = offsets.copy()
                 trial[i] = xs
-                seq = extended_part_sequences(cs.x, cs.y, np.where(owner == top, 1, -1),
-                                              trial[i:i + 1], first)[1]
-                arrays[top] = sequence_arrays(m, seq, float(m.t0[top]))
-                ok = offset_conditions(cs.service_time, cs.x, owner, trial, threshold, first)
-                t = extended_times(cs.service_time, cs.x, owner, trial, first)
+                arrays[top] = sequence_arrays(m, top_sequence(xs), float(m.t0[top]))
+                t = extended_times(cs.service_time, cs.x, owner, trial, first) \
+                    if fixed is None else fixed
+                ok = _conditions(t, cs.x, owner, trial, threshold, first)
                 met = int(ok[i].sum()) + (int(ok[i - 1, 2]) if i else 0)
                 sep = _separation(arrays, [top])
                 key = (float(sep >= threshold - 1e-9), float(met), sep,

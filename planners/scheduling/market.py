@@ -104,7 +104,18 @@ class MarketStats:
 
 def utilities(market: Market, seqs: list[list[int]]) -> NDArray[np.float64]:
     """U = [u_1 .. u_2m], u_i = t_i / sum t (§3.3.2)."""
-    t = np.array([market.cities.service_time[s].sum() if s else 0.0 for s in seqs])
+    return _shares([_work(market, s) for s in seqs])
+
+
+def _work(market: Market, seq: list[int]) -> float:
+    """t_i: the service time of one robot's cities (s): numpy's sum of the sequence (never a
+    running total, so a trial's U is ``utilities`` of the trial to the bit)."""
+    return market.cities.service_time[seq].sum() if seq else 0.0
+
+
+def _shares(work: list[float]) -> NDArray[np.float64]:
+    """``utilities`` from each robot's t_i."""
+    t = np.array(work)
     total = t.sum()
     return t / total if total > 0 else t
 
@@ -152,7 +163,8 @@ def sell_one(market: Market, seqs: list[list[int]], stats: MarketStats
     stats.calls += 1
     if len(market.cities) == 0:
         return seqs, False
-    u = utilities(market, seqs)
+    work = [_work(market, s) for s in seqs]  # a trial changes only the seller's and buyer's
+    u = _shares(work)
     sigma, mu = float(np.std(u)), float(np.mean(u))
     pmax = market.cities.service_time.max()
     margins = ranked_margins(market, seqs, u)
@@ -160,16 +172,20 @@ def sell_one(market: Market, seqs: list[list[int]], stats: MarketStats
         if rank > 0 and m_star - market.cities.service_time[j_star] / pmax <= mu:
             break  # line 32: the sale is not useful
         stats.margins_tried += 1
+        buyers = [k for k in range(len(seqs)) if k != i_star and market.ability[k, j_star]]
+        if not buyers:
+            continue  # no candidate buyer: the next margin (line 29)
         without = [c for c in seqs[i_star] if c != j_star]
+        work_without = _work(market, without)
         deltas: dict[int, float] = {}
-        for k in range(len(seqs)):
-            if k == i_star or not market.ability[k, j_star]:
-                continue
+        for k in buyers:
             stats.buyers_checked += 1
             trial = [list(s) for s in seqs]
             trial[i_star] = without
             trial[k] = seqs[k] + [j_star]
-            u_p = utilities(market, trial)
+            trial_work = list(work)
+            trial_work[i_star], trial_work[k] = work_without, _work(market, trial[k])
+            u_p = _shares(trial_work)  # = utilities(market, trial)
             if passes_margin_test(market, trial, u_p, k, m_star):
                 deltas[k] = sigma - float(np.std(u_p))
         while deltas:

@@ -24,6 +24,14 @@ changes, then the sum of robot makespans. DECISIONS where a choice is needed:
   rollouts include the base policy's whole run, the result is never worse than the base.
 - ``budget`` bounds the number of base-policy completions; once it is spent, the base
   heuristic plays every remaining decision.
+
+No completion is played twice. Finishing the base heuristic's outcome of a decision with the
+base policy plays the remaining steps of the completion that brought the rollout to that
+decision (the chosen outcome's completion, whose next step is the base's; carried over
+decisions with one outcome, which is the base's), so where that completion ended the auction
+its cost is reused. It still counts as a completion (``RolloutStats.completions``,
+``budget``) and is not recorded again (the fortification record holds it, and an equal cost
+never replaces a record): choices, schedule and statistics are those of playing it.
 """
 
 from __future__ import annotations
@@ -200,6 +208,9 @@ class _Search:
     def run(self, auction: SpiaAuction, prefix: list[int], depth: int) -> Cost:
         """The depth-``depth`` rollout policy from ``auction`` (in place)."""
         choices = list(prefix)
+        #: the cost of finishing ``auction`` with the base policy, where a completion that
+        #: ended the auction already did (depth 1 only: module docstring)
+        known: Cost | None = None
         while not auction.done and len(choices) < self.limit:
             if not self._budget_left():
                 choices += _finish(auction, self.base, self.limit - len(choices))
@@ -208,13 +219,20 @@ class _Search:
             if depth == self.params.depth:
                 self.stats.decisions += 1
                 self.stats.distinct_outcomes += len(outcomes)
-            chosen = outcomes[0]  # the base heuristic's outcome
+            chosen = outcomes[0]  # the base heuristic's outcome (``known`` holds for it)
             if len(outcomes) > 1:
                 best_cost: Cost | None = None
-                for nxt, k in outcomes:
-                    cost = self.complete(nxt.copy(), choices + [k], depth - 1)
+                for i, (nxt, k) in enumerate(outcomes):
+                    if i == 0 and known is not None:
+                        self.stats.completions += 1  # played already (module docstring)
+                        cost, ended = known, True
+                    else:
+                        done = nxt.copy()
+                        cost = self.complete(done, choices + [k], depth - 1)
+                        ended = done.done
                     if best_cost is None or cost < best_cost:
                         best_cost, chosen = cost, (nxt, k)
+                        known = cost if ended and depth == 1 else None
             auction.__dict__.update(chosen[0].__dict__)
             choices.append(chosen[1])
         return self._record(auction, choices)

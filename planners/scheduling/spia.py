@@ -32,14 +32,13 @@ nothing.
 
 from __future__ import annotations
 
-import copy as _copy
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from assemblyzoo.planners.scheduling.heuristics import PRIORITY_BETA, Heuristic
-from assemblyzoo.planners.scheduling.spia_kernels import best_bid, item_rows
+from assemblyzoo.planners.scheduling.spia_kernels import item_rows, layer_bid, pruned_placements
 from assemblyzoo.planners.scheduling.spia_types import SpiaProblem, SpiaResult, SpiaStats
 from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT, Timeline
 
@@ -62,23 +61,27 @@ class _Robot:
     wait_time: float = 0.0
     jumps: int = 0  # layer jumps (a jump back to the installed tool changes nothing)
     bid: bool = False
-    cache: tuple | None = None  # (arrays, timeline) of the current items, None when stale
+    cache: tuple | None = None  # (kind, task, rows, version) of the items, see ``_cached``
     version: int = 0  # bumped on every change of the items
+    ms: float = 0.0  # s, ``makespan`` at ``ms_version``
+    ms_version: int = 0
+
+    def clone(self) -> _Robot:
+        """A copy with lists and set of its own; the cached arrays are shared (never
+        written)."""
+        return _Robot(kind=list(self.kind), task=list(self.task), dur=list(self.dur),
+                      layer=self.layer, tool=self.tool,
+                      waits_since_purchase=self.waits_since_purchase, tried=set(self.tried),
+                      tried_at=self.tried_at, wait_time=self.wait_time, jumps=self.jumps,
+                      bid=self.bid, cache=self.cache, version=self.version, ms=self.ms,
+                      ms_version=self.ms_version)
 
     @property
     def makespan(self) -> float:
-        return float(sum(self.dur))
-
-
-def pruned_placements(item_tool: list[int], tool: int) -> NDArray[np.int64]:
-    """Placements l-hat of §5.4.1: insertion indices next to a task of ``tool`` (before or
-    after it), and the end of the schedule. ``item_tool`` is the tool of each item (-1 for
-    waits and tool changes)."""
-    pos = {len(item_tool)}
-    for i, t in enumerate(item_tool):
-        if t == tool:
-            pos.update((i, i + 1))
-    return np.array(sorted(pos), dtype=np.int64)
+        """s, the items' durations summed in order (cached per ``version``)."""
+        if self.ms_version != self.version:
+            self.ms, self.ms_version = float(sum(self.dur)), self.version
+        return self.ms
 
 
 class SpiaAuction:
@@ -96,23 +99,40 @@ class SpiaAuction:
         self._concat: tuple | None = None
         self._conflicting: list[int] = []
         self._owned = set(range(problem.n_robots))  # robots no other auction shares
-        self._tools = sorted({int(t) for t in problem.cities.tool})
+        c = problem.cities
+        #: plain-Python copies of the case's per-task values (read per round, never written)
+        self._task_tool: list[int] = c.tool.tolist()
+        self._service: list[float] = c.service_time.tolist()
+        self._tools = sorted(set(self._task_tool))
         self._overlap = problem.overlap
-        #: static local layers before any purchase: (robot, tool) -> task indices
-        self._static = {(j, t): np.flatnonzero(problem.ability[j] & (problem.cities.tool == t))
-                        for j in range(problem.n_robots) for t in self._tools}
-        #: remaining tasks per local layer, kept up to date on every purchase
-        self._count = {key: len(idx) for key, idx in self._static.items()}
-        self._reachers = [np.flatnonzero(problem.ability[:, c]).tolist()
-                          for c in range(len(problem.cities))]
+        overlap = self._overlap.tolist()
+        #: (4, n) service time, x, y, radius of every task, the rows ``layer_bid`` reads
+        self._rows = np.array([c.service_time, c.x, c.y, c.radius], dtype=np.float64)
+        able = problem.ability.tolist()
+        layers: dict[tuple[int, int], list[int]] = {(j, t): [] for j in range(problem.n_robots)
+                                                    for t in self._tools}
+        for j, row in enumerate(able):
+            for task, reached in enumerate(row):
+                if reached:
+                    layers[(j, self._task_tool[task])].append(task)
+        #: static local layers before any purchase: (robot, tool) -> task indices, ascending
+        self._static = {key: np.array(idx, dtype=np.int64) for key, idx in layers.items()}
+        #: remaining tasks per local layer and their reach overlaps summed (d4's mean), kept
+        #: up to date on every purchase
+        self._count = {key: len(idx) for key, idx in layers.items()}
+        self._overlap_sum = {key: sum(overlap[t] for t in idx) for key, idx in layers.items()}
+        self._reachers = [[j for j, reached in enumerate(col) if reached]
+                          for col in problem.ability.T.tolist()]
+        self._left = len(c)  # remaining tasks: ``remaining.sum()``
 
     def copy(self) -> SpiaAuction:
         """An independent auction in the same state: stepping it never changes this one.
 
         The problem, the static layers and every cached array are shared (none is ever
-        written); only what a round changes is copied — the remaining mask, the layer counts,
-        the buyer lists and the stats (seed B Alg. 2's state). Robots are copied on write:
-        both auctions share every robot until one of them steps it (``_own``)."""
+        written); only what a round changes is copied — the remaining mask, the layer counts and
+        overlap sums, the buyer lists and the stats (seed B Alg. 2's state). Robots are
+        copied on write: both auctions share every robot until one of them steps it
+        (``_own``)."""
         new = object.__new__(SpiaAuction)
         new.__dict__.update(self.__dict__)
         new.remaining = self.remaining.copy()
@@ -122,22 +142,21 @@ class SpiaAuction:
         new.uninitialised = list(self.uninitialised)
         new.stats = replace(self.stats)
         new._count = dict(self._count)
+        new._overlap_sum = dict(self._overlap_sum)
         new._conflicting = list(self._conflicting)
         return new
 
     def _own(self, j: int) -> _Robot:
         """Robot j, copied first if another auction may share it (copy-on-write)."""
         if j not in self._owned:
-            r = _copy.copy(self.robots[j])
-            r.kind, r.task, r.dur, r.tried = list(r.kind), list(r.task), list(r.dur), set(r.tried)
-            self.robots[j] = r
+            self.robots[j] = self.robots[j].clone()
             self._owned.add(j)
         return self.robots[j]
 
     # -- queries ----------------------------------------------------------------------------
     @property
     def done(self) -> bool:
-        return not self.remaining.any() or not self.buyers
+        return not self._left or not self.buyers
 
     def local_layer(self, j: int, tool: int) -> NDArray[np.int64]:
         """T_{i,j}: the remaining tasks of ``tool`` that robot j reaches."""
@@ -159,9 +178,9 @@ class SpiaAuction:
         if self.stats.rounds < self.first_rounds:
             fresh = [j for j in self.buyers if not self.robots[j].bid] or self.buyers
 
-            def layer_size(j: int) -> int:
-                n = len(self.local_layer(j, self.robots[j].layer))
-                return n if n else int(self.remaining[self.problem.ability[j]].sum())
+            def layer_size(j: int) -> int:  # |T_{c,j}|, else the tasks j reaches
+                n = self._count.get((j, self.robots[j].layer), 0)
+                return n if n else sum(self._count[(j, t)] for t in self._tools)
 
             return min(fresh, key=lambda j: (layer_size(j), j))
         return min(self.buyers, key=lambda j: (self.robots[j].makespan, j))
@@ -191,12 +210,11 @@ class SpiaAuction:
         if not tools:
             self.buyers.remove(j)  # line 33
             return j
-        layer = self.local_layer(j, r.layer)
         start = r.makespan
-        if len(layer) == 0:
+        if not self._count.get((j, r.layer), 0):  # T_{c,j} is empty
             self._jump(j, [t for t in tools if t != r.layer], heuristic, start, start)
             return j
-        if self._buy(j, layer, heuristic):
+        if self._buy(j, heuristic):
             return j
         others = [t for t in tools if t != r.layer]
         self._wait(j)
@@ -206,9 +224,10 @@ class SpiaAuction:
 
     # -- internals ----------------------------------------------------------------------------
     def _choose_layer(self, j: int, tools: list[int], heuristic: Heuristic) -> int:
-        """d4: the layer of maximum (b4 = 1) or minimum (b4 = 2) mean reach overlap."""
-        overlap = self._overlap
-        score = {t: float(overlap[self.local_layer(j, t)].mean()) for t in tools}
+        """d4: the layer of maximum (b4 = 1) or minimum (b4 = 2) mean reach overlap (``tools``
+        name non-empty layers; the mean is the kept sum over the kept count, an exact integer
+        ratio as numpy's mean of the layer's overlaps)."""
+        score = {t: self._overlap_sum[(j, t)] / self._count[(j, t)] for t in tools}
         sign = -1.0 if heuristic.b4 == 1 else 1.0
         return min(tools, key=lambda t: (sign * score[t], t))
 
@@ -248,9 +267,9 @@ class SpiaAuction:
             r.task.pop()
             r.dur.pop()
         r.layer = self._choose_layer(j, tools, heuristic)
-        task_tool = self.problem.cities.tool
-        last = next((int(task_tool[t]) for k, t in zip(reversed(r.kind), reversed(r.task),
-                                                       strict=True)
+        task_tool = self._task_tool
+        last = next((task_tool[t] for k, t in zip(reversed(r.kind), reversed(r.task),
+                                                  strict=True)
                      if k == TASK), -1)
         if last >= 0 and last != r.layer:
             self._append(r, TOOL_CHANGE, -1, self.problem.tool_change_time)
@@ -282,68 +301,63 @@ class SpiaAuction:
         r.wait_time += gap
         self.stats.waits += 1
 
-    def _positions(self, r: _Robot, tool: int) -> NDArray[np.int64]:
-        task_tool = self.problem.cities.tool
-        item_tool = [int(task_tool[t]) if k == TASK else -1 for k, t in zip(r.kind, r.task,
-                                                                             strict=True)]
-        return pruned_placements(item_tool, tool)
-
-    def _buy(self, j: int, layer: NDArray[np.int64], heuristic: Heuristic) -> bool:
+    def _buy(self, j: int, heuristic: Heuristic) -> bool:
+        """Lines 12-26: bid on every task of T_{c,j} (non-empty) at the pruned placements
+        (``layer_bid``); buy the best if its bid is positive, else note the blocking robots."""
         p = self.problem
-        c = p.cities
         r = self.robots[j]
-        positions = self._positions(r, r.layer)
-        bd, bx, by, br = self._arrays(j)
+        kind, task_ids, rows, _ = self._cached(j)
         cat, ptr = self._all_timelines()
-        ov = self._overlap[layer]
-        target = ov.min() if heuristic.b2 == 1 else ov.max()
-        beta = np.where(ov == target, PRIORITY_BETA, 1.0)
-        k, q, bid, blocking = best_bid(p.t0, bd, bx, by, br, c.service_time[layer], c.x[layer],
-                                       c.y[layer], c.radius[layer], beta, positions, cat, ptr,
-                                       j, p.threshold, W_CAP)
-        self.stats.bids_evaluated += len(layer) * len(positions)
+        task, pos, bid, blocking, n_bids = layer_bid(
+            p.t0, kind, task_ids, rows, self._static[(j, r.layer)], self.remaining, self._rows,
+            p.cities.tool, self._overlap, r.layer, heuristic.b2 == 1, PRIORITY_BETA, cat, ptr,
+            j, p.threshold, W_CAP)
+        self.stats.bids_evaluated += n_bids
         if bid <= 0:
-            self._conflicting = [int(o) for o in np.flatnonzero(blocking)]
+            self._conflicting = blocking.tolist()
             return False
-        task, pos = int(layer[k]), int(positions[q])
         r.version += 1
         r.kind.insert(pos, TASK)
         r.task.insert(pos, task)
-        r.dur.insert(pos, float(c.service_time[task]))
+        r.dur.insert(pos, self._service[task])
         r.waits_since_purchase, r.wait_time = 0, 0.0
         self.remaining[task] = False
-        tool = int(c.tool[task])
+        self._left -= 1
+        key_tool, ov = self._task_tool[task], int(self._overlap[task])
         for k in self._reachers[task]:
-            self._count[(k, tool)] -= 1
+            self._count[(k, key_tool)] -= 1
+            self._overlap_sum[(k, key_tool)] -= ov
         self.stats.purchases += 1
         return True
 
-    def _arrays(self, j: int) -> tuple[NDArray[np.float64], ...]:
-        """(duration, x, y, radius) of robot j's items."""
-        return self._cached(j)[0]
-
     def _all_timelines(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-        """Every robot's (start, end, x, y, radius) rows side by side (5, N), and offsets."""
+        """Every robot's item rows (``item_rows``: start, end, x, y, radius, duration) side by
+        side (6, N), and each robot's offsets into them (R + 1,)."""
         key = tuple(r.version for r in self.robots)
         if self._concat is None or self._concat[0] != key:
-            rows = [self._cached(k)[1] for k in range(self.problem.n_robots)]
-            ptr = np.cumsum([0] + [q.shape[1] for q in rows]).astype(np.int64)
-            self._concat = (key, np.concatenate(rows, axis=1), ptr)
+            rows = [self._cached(k)[2] for k in range(self.problem.n_robots)]
+            ptr = [0]
+            for q in rows:
+                ptr.append(ptr[-1] + q.shape[1])
+            self._concat = (key, np.concatenate(rows, axis=1), np.array(ptr, dtype=np.int64))
         return self._concat[1], self._concat[2]
 
     def _timeline(self, j: int) -> Timeline:
-        r = self.robots[j]
-        rows = self._cached(j)[1]
+        kind, task, rows, _ = self._cached(j)
         return Timeline(rows[0].copy(), rows[1].copy(), rows[2].copy(), rows[3].copy(),
-                        rows[4].copy(), np.array(r.kind, np.int8), np.array(r.task, np.int64))
+                        rows[4].copy(), kind.copy(), task.copy())
 
     def _cached(self, j: int) -> tuple:
+        """(kind, task, rows, version) of robot j's items as arrays, rows ``item_rows``;
+        rebuilt when the items changed since."""
         r = self.robots[j]
-        if r.cache is None or r.cache[2] != r.version:
+        if r.cache is None or r.cache[3] != r.version:
             p, c = self.problem, self.problem.cities
-            rows = item_rows(np.array(r.kind, dtype=np.int8), np.array(r.task, dtype=np.int64),
-                             np.array(r.dur, dtype=np.float64), c.x, c.y, c.radius, p.t0)
-            r.cache = ((rows[5], rows[2], rows[3], rows[4]), rows[:5], r.version)
+            kind = np.array(r.kind, dtype=np.int8)
+            task = np.array(r.task, dtype=np.int64)
+            rows = item_rows(kind, task, np.array(r.dur, dtype=np.float64), c.x, c.y, c.radius,
+                             p.t0)
+            r.cache = (kind, task, rows, r.version)
         return r.cache
 
 

@@ -4,6 +4,11 @@ For each candidate task of the bidder's current layer and each pruned placement,
 schedule with the task inserted is timed back to back from t0, and w_{k,l} is its minimum
 worst-case end-effector distance to every other robot's timeline (inf if never coincident).
 Items without a position (waits, tool changes) carry NaN coordinates and never conflict.
+
+``layer_bid`` is one whole bidding round (lines 12-20: the remaining tasks of T_{c,j}, their
+beta_k, the pruned placements l-hat, the winning bid) in one compiled call: on the thesis'
+case sizes each of those is an array of a handful of elements, where a numpy call costs more
+than its work. ``pruned_placements`` is the plain version of its placements.
 """
 
 from __future__ import annotations
@@ -139,3 +144,62 @@ def item_rows(kind: NDArray[np.int8], task: NDArray[np.int64], dur: NDArray[np.f
             out[2, i], out[3, i], out[4, i] = math.nan, math.nan, 0.0
         out[5, i] = dur[i]
     return out
+
+
+def pruned_placements(item_tool: list[int], tool: int) -> NDArray[np.int64]:
+    """Placements l-hat of §5.4.1: insertion indices next to a task of ``tool`` (before or
+    after it), and the end of the schedule. ``item_tool`` is the tool of each item (-1 for
+    waits and tool changes). The plain version of ``item_placements`` (for tests)."""
+    pos = {len(item_tool)}
+    for i, t in enumerate(item_tool):
+        if t == tool:
+            pos.update((i, i + 1))
+    return np.array(sorted(pos), dtype=np.int64)
+
+
+@numba.njit(cache=True, nogil=True)
+def item_placements(kind: NDArray[np.int8], task: NDArray[np.int64],
+                    task_tool: NDArray[np.int64], tool: int) -> NDArray[np.int64]:
+    """``pruned_placements`` of a robot's items (kind, task; the task ``task_tool``s): the
+    insertion indices next to a task of ``tool`` and the end, ascending."""
+    n = kind.shape[0]
+    mark = np.zeros(n + 1, np.bool_)
+    mark[n] = True
+    for i in range(n):
+        if kind[i] == TASK and task_tool[task[i]] == tool:
+            mark[i] = True
+            mark[i + 1] = True
+    return np.flatnonzero(mark)
+
+
+@numba.njit(cache=True, nogil=True)
+def layer_bid(t0: float, kind: NDArray[np.int8], task: NDArray[np.int64],
+              rows: NDArray[np.float64], static: NDArray[np.int64],
+              remaining: NDArray[np.bool_], cities: NDArray[np.float64],
+              task_tool: NDArray[np.int64], overlap: NDArray[np.int64], tool: int,
+              min_overlap: bool, priority_beta: float, o: NDArray[np.float64],
+              o_ptr: NDArray[np.int64], skip: int, threshold: float, w_cap: float
+              ) -> tuple[int, int, float, NDArray[np.int64], int]:
+    """One bidding round of Alg. 2 (lines 12-20) on the bidder's current layer, in one call.
+
+    The candidates are the remaining tasks of ``static`` (the bidder's static local layer of
+    ``tool``, ascending: T_{c,j}); beta_k is ``priority_beta`` for the candidates of minimal
+    (``min_overlap``, b2 = 1) or maximal reach overlap, else 1 (d2, Table 5.2); the
+    placements are ``item_placements`` of the bidder's items (kind, task) with rows
+    ``item_rows``; ``cities`` holds the rows service time, x, y, radius of every task.
+    ``best_bid`` picks the winner. Returns (task, insertion index, bid, the robots blocking
+    the end of the schedule, candidates x placements evaluated); task and index are -1 when
+    no bid is positive.
+    """
+    layer = static[remaining[static]]
+    ov = overlap[layer]
+    target = ov.min() if min_overlap else ov.max()
+    beta = np.where(ov == target, priority_beta, 1.0)
+    positions = item_placements(kind, task, task_tool, tool)
+    k, q, bid, blocking = best_bid(t0, rows[5], rows[2], rows[3], rows[4], cities[0, layer],
+                                   cities[1, layer], cities[2, layer], cities[3, layer], beta,
+                                   positions, o, o_ptr, skip, threshold, w_cap)
+    n = layer.shape[0] * positions.shape[0]
+    if k < 0:
+        return -1, -1, bid, np.flatnonzero(blocking), n
+    return layer[k], positions[q], bid, np.flatnonzero(blocking), n
