@@ -101,35 +101,43 @@ def _covered_once(case, timelines) -> bool:  # noqa: ANN001
     return bool(np.array_equal(drilled, np.arange(len(case.cities))))
 
 
-def _every_method(rung: str):  # noqa: ANN202
+def _every_method(rung: str) -> list[str]:
+    """What is wrong with every method's schedule of held-out case 0 of ``rung`` (empty:
+    nothing): separation, each task once, no makespan below a bound or a proof, the hinted
+    CP-SAT never worse than its hint."""
     from assemblyzoo.planners.scheduling.separation import separation_violations
     from assemblyzoo.planners.scheduling.spia import spia
 
     case = held_out(rung)
     table = methods_for([1], [8], ["p.json"])
     got = run_methods(case, table, method_context(rung, 5, {"policy:p": per_decision_doc()}))
-    assert list(got) == [m.name for m in table]
+    wrong = [] if list(got) == [m.name for m in table] else ["methods out of table order"]
     for name, r in got.items():
-        assert separation_violations(r.schedule.timelines, case.problem.threshold) == 0, name
-        assert _covered_once(case, r.schedule.timelines), name
-        assert schedule_problems(case, r.schedule) == [], name
+        if separation_violations(r.schedule.timelines, case.problem.threshold):
+            wrong.append(f"{name}: separation")
+        if not _covered_once(case, r.schedule.timelines):
+            wrong.append(f"{name}: coverage")
+        wrong += [f"{name}: {p}" for p in schedule_problems(case, r.schedule)]
     proofs = [r.makespan for r in got.values() if r.proven]
     bound = max(r.lower_bound for r in got.values() if r.lower_bound is not None)
     for name, r in got.items():
-        assert r.makespan >= bound - 1e-6, name
-        assert not proofs or r.makespan >= min(proofs) - 1e-6, name
+        if r.makespan < bound - 1e-6 or (proofs and r.makespan < min(proofs) - 1e-6):
+            wrong.append(f"{name}: below a bound or a proven optimum")
     hint = float(spia(case.problem, 5).makespan.max())
-    assert got["cpsat-hinted@1s"].makespan <= hint + 1e-6
-    assert got["cpsat-hinted@1s"].proven is not None and got["cpsat@1s"].lower_bound > 0
+    if got["cpsat-hinted@1s"].makespan > hint + 1e-6:
+        wrong.append("cpsat-hinted@1s: worse than its hint")
+    if got["cpsat-hinted@1s"].proven is None or not got["cpsat@1s"].lower_bound:
+        wrong.append("CP-SAT without a proof flag or a bound")
+    return wrong
 
 
 def test_every_method__keeps_separation_drills_each_task_once_on_rung_s() -> None:
-    _every_method("S")
+    assert _every_method("S") == []
 
 
 @pytest.mark.slow
 def test_every_method__keeps_separation_drills_each_task_once_on_rung_m() -> None:
-    _every_method("M")
+    assert _every_method("M") == []
 
 
 def test_schedule_problems__names_a_missed_task_and_a_twice_drilled_one() -> None:
