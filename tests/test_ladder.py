@@ -41,7 +41,7 @@ def test_rung_cases__repeat_in_another_process() -> None:
 
 
 @pytest.mark.parametrize(("text", "name"), [("S", "S"), ("m", "M"), ("mock", "S"),
-                                            ("pairs=8", "L"), ("pairs=16", "XL"),
+                                            ("pairs=8", "L"), ("pairs=20", "XL"),
                                             ("pairs=3,density=0.5", "pairs=3,density=0.5"),
                                             ("pairs=3,density=1", "pairs=3")])
 def test_parse_rung__by_name_or_cell_spec(text: str, name: str) -> None:

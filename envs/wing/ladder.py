@@ -8,11 +8,12 @@ docs/wing-cell.md#size-ladder):
 - ``S``: the mock wing itself (seed B's cell, ``spia_case.generate_case``), 4 robots, about
   36 leftover tasks: CP-SAT proves the optimum in seconds;
 - ``M``, ``L``, ``XL``: generated wings (``large_cell``, the mock wing's layout repeated along
-  the span, constant section) of 4, 8 and 16 robot pairs — 8, 16 and 32 robots, about 90, 190
-  and 390 leftover tasks. DECISION (seed B stops at the mock wing): the top rung is the largest
-  repeat of the mock wing's pair on which the one-step rollout still finishes a case in about
-  a minute on one core (41-43 s at 16 pairs, 14-17 s at 12; README, "Size ladder", gives the
-  measured times).
+  the span, constant section) of 4, 8 and 20 robot pairs — 8, 16 and 40 robots, about 86, 185
+  and 475 leftover tasks. DECISION (seed B stops at the mock wing): the top rung is the largest
+  repeat of the mock wing's pair on which the one-step rollout still finishes a case in well
+  under a minute on one core: 31 s of CPU per case at 20 pairs, 16 s at 16 (base id 7, ch5-1
+  case 0, a215cb2); at 24 pairs no offset satisfies Constraint 1 of seed B §3.2.2 (the top
+  robots' l_t = 2.68 ft <= alpha d_ee), so the generated wing has no nominal schedule there.
 
 A rung's case ``seed`` is drawn as on the mock wing (one Generator, failures then start tools),
 so ``rung_case("S", p, s)`` is ``generate_case(p, s)``, byte for byte.
@@ -56,7 +57,7 @@ RUNGS: dict[str, Rung] = {
     "S": Rung("S", None, 4),
     "M": Rung("M", LargeCellSpec(4), 8),
     "L": Rung("L", LargeCellSpec(8), 16),
-    "XL": Rung("XL", LargeCellSpec(16), 32),
+    "XL": Rung("XL", LargeCellSpec(20), 40),
 }
 
 
