@@ -182,6 +182,7 @@ from tests.policy_files import per_decision_file  # noqa: E402  (issue 26 B's se
 
 D = "dataset spia --cases 5 --out {tmp}/d.parquet"
 PD = "train per-decision --cases 3 --iterations 1 --chunk 1 --out {tmp}/pd.json"
+FR = "bench frontier --rungs S --cases 1 --json {tmp}/b.json"
 EV = "evaluate --env wing_auction_v0 --episodes 1 --json {tmp}/e.json"
 
 CASES = [
@@ -246,6 +247,21 @@ CASES = [
     pytest.param(Bad("bench per-decision --rl-steps -1 --json {tmp}/b.json", 2,
                      r"--rl-steps: must be >= 0", ("b.json",)),
                  id="bench-per-decision-rl-steps"),
+    pytest.param(Bad(FR + " --resume", 2, r"--resume needs --parts DIR", ("b.json",)),
+                 id="bench-frontier-resume-without-parts"),
+    pytest.param(Bad(FR + " --parts {tmp}/p --resume", 2, r"^error: resume: ",
+                     ("b.json", "p/manifest.json"),
+                     _write("p/manifest.json", json.dumps({"seed": 99}))),
+                 id="bench-frontier-mismatched-resume"),
+    pytest.param(Bad(FR + " --parts {tmp}/p", 130,
+                     r"^interrupted; finished parts are in .*p/: .*--resume to continue",
+                     ("b.json",), _raise("assemblyzoo.training.experiments.frontier_bench."
+                                         "run_benchmark", KeyboardInterrupt())),
+                 id="bench-frontier-interrupted"),
+    pytest.param(Bad(FR, 130, r"^interrupted$", ("b.json",),
+                     _raise("assemblyzoo.training.experiments.frontier_bench.run_benchmark",
+                            _interrupt_in_compiled_code())),
+                 id="bench-frontier-interrupted-without-parts"),
     pytest.param(Bad("bench selection --data {tmp}/none.parquet --json {tmp}/b.json", 2,
                      r"none\.parquet: no such file", ("b.json",)),
                  id="bench-selection-missing-data"),

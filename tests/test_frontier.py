@@ -302,3 +302,81 @@ def test_bench_frontier__bad_input_is_one_error_line_and_exit_2(extra, names: st
     assert len(lines) == 1 or lines[1].startswith("hint: "), err
     assert re.search(names, lines[0]), err
     assert not out.exists()
+
+
+# -- resuming (--parts, --resume) -----------------------------------------------------------
+
+FAST = ["bench", "frontier", "--rungs", "S", "--cases", "3", "--chunk", "1", "--train-cases",
+        "2", "--cpsat-limits", "1", "--rollout-budgets", "8", "--workers", "1", "--quiet"]
+OF_THE_RUN = ("seconds", "resumed_parts", "recomputed_parts")  # meta of the run itself
+
+
+def _frontier(tmp: Path, name: str, *extra: str) -> dict:
+    out = tmp / f"{name}.json"
+    assert main([*FAST, "--parts", str(tmp / "parts"), "--json", str(out), *extra]) == 0
+    doc = json.loads(out.read_text())
+    return {**doc, "meta": {k: v for k, v in doc["meta"].items() if k not in OF_THE_RUN}}
+
+
+def _without_ms(doc: dict) -> dict:
+    """``doc`` without what the ms of a recomputed chunk change (a fresh run re-times it)."""
+    block = doc["rungs"]["S"]["ch5-1"]
+    methods = {k: {f: v for f, v in m.items() if f != "ms_per_case_median"}
+               for k, m in block["methods"].items()}
+    per_case = {k: v for k, v in block["per_case"].items() if k != "ms"}
+    kept = {k: v for k, v in block.items() if k not in ("methods", "per_case", "pareto")}
+    return {"rungs": {**kept, "methods": methods, "per_case": per_case}, "meta": doc["meta"],
+            "cost_exponent_cases": doc["cost_exponent_cases"]}
+
+
+def test_bench_frontier__resume_recomputes_only_the_missing_chunk(tmp_path: Path,
+                                                                   monkeypatch) -> None:
+    from assemblyzoo.training.experiments import frontier_bench
+
+    first = _frontier(tmp_path, "first")
+    (tmp_path / "parts" / "held-out-S-ch5-1-0000001-0000002.json").unlink()
+    ran: list[tuple[int, int]] = []
+    chunk = frontier_bench._held_out_chunk
+
+    def counted(task):  # noqa: ANN001, ANN202
+        ran.append(task[6:8])
+        return chunk(task)
+
+    def no_sbs(*a: object, **k: object) -> None:
+        raise AssertionError("the SBS was recomputed, not read from its part")
+
+    monkeypatch.setattr(frontier_bench, "_held_out_chunk", counted)
+    monkeypatch.setattr("assemblyzoo.training.single_best.single_best", no_sbs)
+    resumed = _frontier(tmp_path, "resumed", "--resume")
+    assert ran == [(1, 2)]
+    assert _without_ms(resumed) == _without_ms(first)
+    ms, ms0 = (d["rungs"]["S"]["ch5-1"]["per_case"]["ms"] for d in (resumed, first))
+    assert all(ms[k][c] == ms0[k][c] for k in ms for c in (0, 2))  # the stored rows' own ms
+    ran.clear()
+    assert _frontier(tmp_path, "again", "--resume") == resumed and ran == []
+
+
+def test_bench_frontier__resume_of_other_options_is_refused_with_exit_2(tmp_path: Path,
+                                                                        capsys) -> None:
+    from assemblyzoo.training.experiments.frontier_bench import FrontierArgs
+    from assemblyzoo.training.experiments.frontier_parts import identity
+
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    other = FrontierArgs(rungs=("S",), cases=3, seed=7, train_cases=2, cpsat_limits=(1.0,),
+                         rollout_budgets=(8,))  # the FAST run of another seed
+    manifest = json.dumps({**identity(other), "git_commit": None})
+    (parts / "manifest.json").write_text(manifest)
+    code = main([*FAST, "--parts", str(parts), "--resume", "--json", str(tmp_path / "f.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert err.startswith("error: resume: --seed is 0 here but 7 in "), err
+    assert "use another --parts or drop --resume" in err
+    assert (parts / "manifest.json").read_text() == manifest
+    assert not (tmp_path / "f.json").exists()
+
+
+def test_bench_frontier__resume_without_parts_is_exit_2(tmp_path: Path, capsys) -> None:
+    code = main([*FAST, "--resume", "--json", str(tmp_path / "f.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: --resume needs --parts DIR"), err

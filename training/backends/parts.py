@@ -7,7 +7,8 @@ checkout, ``assemblyzoo.provenance.git_commit``), then each finished part writte
 the manifest in every parameter but the commit, else ``ResumeMismatchError`` names the first
 one that differs; a part is trusted only when its checksum matches (``read_verified``). The
 SPIA dataset (``training.backends.dataset``) and the per-decision training
-(``training.per_decision_train``) share this code; each encodes its own parts (Parquet, npz).
+(``training.per_decision_train``) and ``bench frontier`` (``training.experiments.frontier_parts``)
+share this code; each encodes its own parts (Parquet, npz, JSON).
 """
 
 from __future__ import annotations
@@ -66,9 +67,10 @@ def option_name(key: str, names: Mapping[str, str]) -> str:
     return names.get(key, key.replace("_", " "))
 
 
-def _mismatch(path: Path, params: Mapping[str, Any], names: Mapping[str, str]) -> str | None:
+def _mismatch(path: Path, params: Mapping[str, Any], names: Mapping[str, str],
+              folder_option: str = "--out") -> str | None:
     """The one-line reason the manifest at ``path`` is not ``params``'s run (None if it is)."""
-    tail = "use another --out or drop --resume"
+    tail = f"use another {folder_option} or drop --resume"
     try:
         old = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -83,14 +85,16 @@ def _mismatch(path: Path, params: Mapping[str, Any], names: Mapping[str, str]) -
 
 
 def prepare_folder(folder: Path, params: Mapping[str, Any], resume: bool,
-                   names: Mapping[str, str], ours: Iterable[str]) -> None:
+                   names: Mapping[str, str], ours: Iterable[str],
+                   folder_option: str = "--out") -> None:
     """Check a resumed run's manifest (``ResumeMismatchError`` naming the first differing
     parameter, as ``names[key]`` or the key in words), or, when not resuming or when there is
     no manifest, delete the files matching the glob patterns ``ours`` (nothing else) and write
-    ``params`` + ``git_commit`` as the new manifest before any part."""
+    ``params`` + ``git_commit`` as the new manifest before any part. ``folder_option``: the
+    CLI option that names the folder (the mismatch message says to choose another)."""
     path = folder / MANIFEST
     if resume and path.exists():
-        why = _mismatch(path, params, names)
+        why = _mismatch(path, params, names, folder_option)
         if why is not None:
             raise ResumeMismatchError(why)
         return

@@ -26,7 +26,9 @@ CP-SAT limit that proved the case; cases never proven are left out and counted i
 The SBS's training cases and the held-out cases run on a ``training.backends`` backend, one
 chunk of cases of one (rung, profile) per task; results go back in case order, so only the ms
 depend on the backend or the number of workers (CP-SAT runs under deterministic limits with one
-worker; a loaded machine can still cut one short: ``leftover_optimum``).
+worker; a loaded machine can still cut one short: ``leftover_optimum``). With a parts folder
+each SBS and each finished chunk is kept (``frontier_parts``), and a resumed run reuses them:
+its result is the uninterrupted run's, ms included (they are the stored ones).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 from assemblyzoo.progress import progress_bar
@@ -201,10 +204,11 @@ def _chunks(lo: int, hi: int, size: int) -> list[tuple[int, int]]:
     return [(a, min(a + size, hi)) for a in range(lo, hi, size)]
 
 
-def rung_single_best(args: FrontierArgs, backend: Any, progress: bool = False
-                     ) -> dict[tuple[str, str], Any]:
+def rung_single_best(args: FrontierArgs, backend: Any, progress: bool = False,
+                     parts: Any = None) -> dict[tuple[str, str], Any]:
     """The SBS (``SingleBest``) of every (rung, profile) on its training cases, by
-    ``training/single_best.single_best`` (the one SBS of every command)."""
+    ``training/single_best.single_best`` (the one SBS of every command); with ``parts`` (a
+    ``frontier_parts.FrontierParts``) each is read from, or else written to, the folder."""
     from assemblyzoo.training.single_best import TrainingCases, single_best
 
     out = {}
@@ -212,18 +216,29 @@ def rung_single_best(args: FrontierArgs, backend: Any, progress: bool = False
                       enabled=progress, desc="frontier SBS training cases", unit="cases") as bar:
         for r in args.rungs:
             for p in args.profiles:
-                cases = TrainingCases(args.seed, args.cases, args.train_cases, r)
-                out[(r, p)] = single_best(p, cases, backend)
+                stored = None if parts is None else parts.read_sbs(r, p)
+                if stored is None:
+                    cases = TrainingCases(args.seed, args.cases, args.train_cases, r)
+                    stored = single_best(p, cases, backend)
+                    if parts is not None:
+                        parts.write_sbs(r, p, stored)
+                out[(r, p)] = stored
                 bar.update(args.train_cases)
                 bar.set_postfix_str(f"rung {r} {p}")
     return out
 
 
-def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = None
-                  ) -> dict[str, Any]:
-    """The JSON-ready result (module docstring) on ``backend`` (default: this process)."""
+def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = None,
+                  parts: str | Path | None = None, resume: bool = False) -> dict[str, Any]:
+    """The JSON-ready result (module docstring) on ``backend`` (default: this process).
+
+    ``parts``: a folder that keeps the manifest, each SBS and each finished chunk
+    (``frontier_parts``); ``resume=True`` refuses another run's manifest
+    (``ResumeMismatchError``), reuses the intact parts (``meta.resumed_parts``) and recomputes
+    the bad ones (``meta.recomputed_parts``); the result is the uninterrupted run's."""
     from assemblyzoo.provenance import provenance
     from assemblyzoo.training.backends import LocalBackend
+    from assemblyzoo.training.experiments.frontier_parts import FrontierParts
     from assemblyzoo.training.experiments.frontier_stats import rung_result
     from assemblyzoo.training.scale import growth_exponent
 
@@ -231,15 +246,26 @@ def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = Non
     backend = backend or LocalBackend(1)
     methods = tuple(args.methods())
     policies = read_policies(args.policy_files)
-    sbs = rung_single_best(args, backend, progress)
+    store = None if parts is None else FrontierParts.open(parts, args, resume)
+    sbs = rung_single_best(args, backend, progress, store)
     keys = list(sbs)
     tasks = [(r, p, args.seed, sbs[(r, p)].heuristic, methods, policies, lo, hi)
              for r, p in keys for lo, hi in _chunks(0, args.cases, args.chunk)]
+    names = [m.name for m in methods]
     done: dict[int, list[CaseRow]] = {}
+    for i, t in enumerate(tasks):
+        stored = None if store is None else store.read_rows(t[0], t[1], t[6], t[7], names)
+        if stored is not None:
+            done[i] = stored
+    todo = [i for i in range(len(tasks)) if i not in done]
     with progress_bar(total=len(keys) * args.cases, enabled=progress,
                       desc="frontier held-out cases", unit="cases") as bar:
-        for i, rows in backend.imap_unordered(_held_out_chunk, tasks):
+        bar.update(sum(len(rows) for rows in done.values()))
+        for j, rows in backend.imap_unordered(_held_out_chunk, [tasks[i] for i in todo]):
+            i = todo[j]
             done[i] = rows
+            if store is not None:
+                store.write_rows(tasks[i][0], tasks[i][1], tasks[i][6], tasks[i][7], rows)
             bar.update(len(rows))
             bar.set_postfix_str(f"rung {tasks[i][0]} {tasks[i][1]} cases {rows[0].case}.."
                                 f"{rows[-1].case}")
@@ -257,7 +283,10 @@ def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = Non
         "meta": {"args": _jsonable(asdict(args)), **provenance(),
                  "backend": backend.name, "workers": backend.workers,
                  "methods": [m.name for m in methods],
-                 "seconds": time.perf_counter() - clock, "warnings": warnings},
+                 "seconds": time.perf_counter() - clock, "warnings": warnings,
+                 "parts": None if store is None else str(store.folder),
+                 "resumed_parts": len(tasks) - len(todo),
+                 "recomputed_parts": [] if store is None else store.recomputed},
     }
     return result
 

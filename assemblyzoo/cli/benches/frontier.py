@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from assemblyzoo.cli.common import (
     on_backend,
     positive_int,
     progress_enabled,
+    refuse_option,
     seed_int,
 )
 from assemblyzoo.errors import UsageError
@@ -116,6 +118,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the cases run")
     add_address_option(parser)
+    parser.add_argument("--chunk", type=positive_int, default=d["chunk"],
+                        help="held-out cases per backend task and per part file")
+    parser.add_argument("--parts", metavar="DIR", default=None,
+                        help="keep the manifest and every finished chunk in DIR, so that an "
+                             "interrupted run can continue with --resume")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the interrupted run whose finished parts are in "
+                             "--parts DIR (same options)")
     parser.add_argument("--plot", metavar="DIR", default=None,
                         help="write frontier_<rung>.png into DIR")
     add_json_option(parser)
@@ -127,6 +137,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise UsageError(f"--plot {args.plot} is a file, not a folder")
+    if args.resume and args.parts is None:
+        refuse_option("--resume", "needs --parts DIR (the folder of the run to continue)")
+    if args.parts is not None and Path(args.parts).exists() and not Path(args.parts).is_dir():
+        raise UsageError(f"--parts {args.parts} is a file, not a folder")
     lib.read_policies(args.policy)  # a bad file fails here, before any work
     try:
         params = lib.FrontierArgs(
@@ -135,11 +149,23 @@ def run(args: argparse.Namespace) -> int:
             cases=args.cases, seed=args.seed, train_cases=args.train_cases,
             cpsat_limits=tuple(parsed(args.cpsat_limits, limits)),
             rollout_budgets=tuple(parsed(args.rollout_budgets, budgets)),
-            policy_files=tuple(args.policy))
+            policy_files=tuple(args.policy), chunk=args.chunk)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
-        params, progress_enabled(args), backend))
+    try:
+        result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
+            params, progress_enabled(args), backend, args.parts, args.resume))
+    except (KeyboardInterrupt, SystemError) as exc:
+        from assemblyzoo.cli import interrupted
+
+        if not interrupted(exc):  # Ctrl-C, also inside compiled code (cli.interrupted)
+            raise
+        print("interrupted" if args.parts is None else
+              f"interrupted; finished parts are in {args.parts}/: rerun the same command with "
+              f"--resume to continue", file=sys.stderr)
+        return 130
+    for part in result["meta"]["recomputed_parts"]:
+        print(f"warning: recomputed part {part}", file=sys.stderr)
     if args.plot is not None:
         from assemblyzoo.training.experiments.frontier_plot import plot_frontiers
 
