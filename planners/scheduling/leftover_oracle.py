@@ -117,8 +117,7 @@ def relaxed_bound(problem: SpiaProblem, time_limit: float = 10.0, workers: int =
                                     and solver.boolean_value(x[k, j])) for k in range(n)],
                               dtype=np.int64)
         bound = float(solver.best_objective_bound) / TICKS_PER_S
-    else:  # no assignment within the time (a short limit on a large case): LPT's, and the
-        # trivial bound (the longest task) if CP-SAT's is below it
+    else:  # none in time (a short limit, a large case): LPT's, and at least the longest task
         assignment = _lpt_assignment(p)
         bound = max(float(solver.best_objective_bound) / TICKS_PER_S,
                     float(cs.service_time.max()))

@@ -196,13 +196,13 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
                 case, context).efficiency
         learners = ("sbs", "rollout", "learned_il", "learned_rl")
         results: dict[str, Any] = {k: done[k].schedule for k in learners if k in done}
-        all32 = _all_fixed(case) if c == 0 or c < args.optimum_cases else []
         row: dict[str, Any] = {"case": c, "eff": eff, "ms": ms}
-        if c == 0:
-            row["example"] = {"case": case, "vbs": spia(p, int(np.argmax(all32))),
-                              "vbs_heuristic": int(np.argmax(all32)), **results}
+        if c == 0:  # the VBS's id for the report (the table's vbs gives its schedule)
+            best = int(np.argmax(_all_fixed(case)))
+            row["example"] = {"case": case, "vbs": spia(p, best), "vbs_heuristic": best,
+                              **results}
         if c < args.optimum_cases:
-            opt = _optimum(case, args.optimum_limit, results, all32)
+            opt = _optimum(case, args.optimum_limit, results, done["vbs"].efficiency)
             if c == 0:
                 row["example"]["optimum"] = opt["result"]
             row["optimum"] = {k: v for k, v in opt.items() if k != "result"}
@@ -341,7 +341,7 @@ def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
     }
 
 
-def _optimum(case: Any, limit: float, results: dict[str, Any], all32: list[float]
+def _optimum(case: Any, limit: float, results: dict[str, Any], vbs: float
              ) -> dict[str, Any]:
     """The CP-SAT optimum of one case and every method's gap to its bound (relative, on the
     makespan: 1 - bound / makespan)."""
@@ -357,7 +357,7 @@ def _optimum(case: Any, limit: float, results: dict[str, Any], all32: list[float
     top = float(opt.makespan.max())
     gaps["optimum"] = 1.0 - bound / top if top > 0 else 0.0
     return {"efficiency": efficiency_eq_5_3(case, opt.makespan, opt.tool_changes),
-            "proven": bool(opt.proven), "ms": dt, "gaps": gaps, "vbs": max(all32),
+            "proven": bool(opt.proven), "ms": dt, "gaps": gaps, "vbs": vbs,
             "result": opt}
 
 
