@@ -148,7 +148,7 @@ def test_main_job__resume_reuses_finished_stages(job, monkeypatch) -> None:
         raise AssertionError("a finished stage ran again")
 
     monkeypatch.setattr(ds, "generate_dataset", fail)
-    monkeypatch.setattr(sb, "run_benchmark", fail)
+    monkeypatch.setattr(sb, "select_and_score", fail)
     monkeypatch.setattr(mj, "fidelity_stage", fail)
     monkeypatch.setattr(mj, "per_decision_stage", fail)
     again = run_main_job(replace(args, resume=True, render=False, progress=False))

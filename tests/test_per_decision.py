@@ -161,9 +161,7 @@ def small_bench():
     trained on cases 2..4."""
     from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
 
-    result = run_benchmark(PerDecisionArgs(**SMALL))
-    result.pop("_example")
-    return result
+    return run_benchmark(PerDecisionArgs(**SMALL))
 
 
 def test_bench_per_decision__the_optimum_is_reported_beside_the_others_on_its_own_cases(
@@ -298,8 +296,6 @@ def test_bench_per_decision__same_numbers_on_one_or_two_workers() -> None:
     args = PerDecisionArgs("ch5-2", cases=3, seed=1, train_cases=3, dagger_iterations=2,
                            optimum_cases=1, optimum_limit=2.0, curve=True, rl_steps=0, chunk=2)
     one, two = (run_benchmark(args, backend=LocalBackend(w)) for w in (1, 2))
-    for r in (one, two):
-        r.pop("_example")
     assert one["efficiency_per_case"] == two["efficiency_per_case"]
     assert one["learning_curve"] == two["learning_curve"]
     assert one["sbs_heuristic"] == two["sbs_heuristic"]

@@ -153,10 +153,9 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
     finally:
         backend.close()
     profiles: dict[str, Any] = {}
-    example = results[0].pop("_example")
-    for profile, result in zip(order, results, strict=True):
-        result.pop("_example", None)
-        result.pop("efficiency_per_case", None)
+    example = results[0].example
+    for profile, run in zip(order, results, strict=True):
+        result = {k: v for k, v in run.result.items() if k != "efficiency_per_case"}
         profiles[profile] = result
         fig.learning_curve(result["learning_curve"], result["methods"],
                            figures / f"per_decision_curve_{profile}.png")
@@ -229,8 +228,9 @@ def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
     }
 
 
-def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> dict[str, Any]:
-    """Stage 2: Tables 5.5-5.6 and the Fig. 5.6 maps (``selection_bench.run_benchmark``)."""
+def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> Any:
+    """Stage 2: Tables 5.5-5.6 and the Fig. 5.6 maps (``selection_bench.select_and_score``:
+    its result and the fitted selectors, which the example stage uses without refitting)."""
     from assemblyzoo.policies.features import validate_frame
     from assemblyzoo.training.experiments import selection_bench as sb
 
@@ -238,9 +238,9 @@ def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> di
     params = sb.SelectionBenchArgs(profile=args.profile, seed=args.seed, folds=args.folds,
                                    plot=str(figures / "selector_map.png"),
                                    forest_grid=MAIN_FOREST_GRID)
-    result = sb.run_benchmark(x, y, params, extended=extended_features_of(frame, args.cell))
-    result["plots"] = {k: Path(v).name for k, v in result["plots"].items()}
-    return result
+    run = sb.select_and_score(x, y, params, extended=extended_features_of(frame, args.cell))
+    run.result["plots"] = {k: Path(v).name for k, v in run.result["plots"].items()}
+    return run
 
 
 def extended_features_of(frame: pd.DataFrame, cell: str) -> np.ndarray:
@@ -259,18 +259,21 @@ def extended_features_of(frame: pd.DataFrame, cell: str) -> np.ndarray:
                       for p, s in zip(frame["profile"], frame["seed"], strict=True)])
 
 
-def example_stage(frame: pd.DataFrame, selection: dict[str, Any], args: MainJobArgs
-                  ) -> dict[str, Any]:
+def example_stage(frame: pd.DataFrame, selection: dict[str, Any], args: MainJobArgs,
+                  selector: Any = None) -> dict[str, Any]:
     """Stage 3: the held-out case whose baseline efficiency is nearest the test median, with
-    the heuristic the learned selector (refitted on the training cases) picks for it."""
+    the heuristic the learned selector picks for it: ``selector`` as the selection stage
+    fitted it on the training cases; fitted here only when that stage was resumed from its
+    saved result (the same split, seed and parameters, so the same selector)."""
     from assemblyzoo.policies.evaluation import make_selector, train_test_split_indices
     from assemblyzoo.policies.features import validate_frame
 
     x, y = validate_frame(frame, "main job dataset")
     train, test = train_test_split_indices(len(frame), random_state=args.seed)
     name = learned_selector(selection)
-    params = selection.get("forest_params", {}) if name == "forest" else {}
-    selector = make_selector(name, args.seed, **params).fit(x[train], y[train])
+    if selector is None:
+        params = selection.get("forest_params", {}) if name == "forest" else {}
+        selector = make_selector(name, args.seed, **params).fit(x[train], y[train])
     base = frame["baseline_efficiency"].to_numpy()[test]
     pos = int(np.argmin(np.abs(base - np.median(base))))
     i = int(test[pos])
@@ -338,9 +341,15 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
 
     with stage("dataset", args.cases) as bar:
         frame = dataset_stage(args, out, bar.update)
+    fitted: dict[str, Any] = {}  # the learned selector, when the selection stage ran here
+
+    def selection_run() -> dict[str, Any]:
+        run = selection_stage(frame, args, figures)
+        fitted["selector"] = run.fitted[learned_selector(run.result)]
+        return run.result  # type: ignore[no-any-return]
+
     with stage("selection"):
-        selection = _load_or_run("selection", args, out,
-                                 lambda: selection_stage(frame, args, figures))
+        selection = _load_or_run("selection", args, out, selection_run)
         assert selection is not None
     with stage("fidelity", args.cases) as bar:
         fidelity = _load_or_run("fidelity", args, out,
@@ -351,7 +360,7 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
     with stage("frontier"):
         frontier = _load_or_run("frontier", args, out, lambda: frontier_stage(args, figures))
     with stage("example"):
-        example = example_stage(frame, selection, args)
+        example = example_stage(frame, selection, args, fitted.get("selector"))
     with stage("report"):
         config = {k: v for k, v in asdict(args).items() if k not in ("progress", "bench_sources")}
         config["workers"] = args.worker_count()

@@ -115,10 +115,10 @@ def _held_case(args: PerDecisionArgs, c: int) -> Any:
 
 def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]) -> list[float]:
     """Held-out efficiencies of cases LO..HI-1 under a DAgger iterate (the learning curve)."""
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
 
     args, doc, lo, hi = task
-    policy = PerDecisionPolicy.from_dict(doc)
+    policy = policy_from_dict(doc)
     return [_efficiency(case, policy.play(case.problem)[0])
             for case in (_held_case(args, c) for c in range(lo, hi))]
 
@@ -137,7 +137,7 @@ def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any
     import torch
 
     from assemblyzoo.envs.wing.ladder import rung_case
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
     from assemblyzoo.training.datasets.spia_dataset import case_seed
     from assemblyzoo.training.per_decision_rl import PerDecisionRLArgs
     from assemblyzoo.training.per_decision_rl import train as train_rl
@@ -147,8 +147,8 @@ def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any
     seeds = [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)]
     model, cloned, summary = train_rl(
         PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
-        seeds, PerDecisionPolicy.from_dict(doc), [rung_case(args.rung, args.profile, s)
-                                                  for s in seeds],
+        seeds, policy_from_dict(doc), [rung_case(args.rung, args.profile, s)
+                                       for s in seeds],
         base=sbs)
 
     def zipped(m: Any) -> bytes | None:
@@ -167,11 +167,11 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
     optimum's row on the first ``optimum_cases`` cases, and for case 0 the schedules of the
     report's Gantt chart (``example``)."""
     from assemblyzoo.planners.scheduling.spia import spia
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
     from assemblyzoo.training.leftover_methods import Method, MethodContext, run_methods
 
     args, sbs, doc, rl, lo, hi = task
-    learned: dict[str, Any] = {"learned_il": PerDecisionPolicy.from_dict(doc)}
+    learned: dict[str, Any] = {"learned_il": policy_from_dict(doc)}
     methods = [Method("baseline", "baseline"), Method("sbs", "sbs"), Method("vbs", "vbs"),
                Method("rollout", "rollout"), Method("learned_il", "policy")]
     cloned = None
@@ -253,11 +253,20 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
     return _Trained(summary["sbs_heuristic"], summary["sbs"], policy.to_dict(), summary, curve)
 
 
+@dataclass(frozen=True, slots=True)
+class ProfileRun:
+    """One run of :func:`run_profiles`: its JSON-ready ``result`` (module docstring) and the
+    first held-out case's schedules per method (``example``: the case and each method's
+    ``SpiaResult``, objects for the report's Gantt chart, not JSON)."""
+
+    result: dict[str, Any]
+    example: dict[str, Any]
+
+
 def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress: bool = False
-                 ) -> list[dict[str, Any]]:
-    """The JSON-ready result of each of ``runs`` (module docstring), their phases side by side
-    on ``backend`` (default: this process). Each result's ``_example`` holds the objects of
-    the report's Gantt chart (not JSON)."""
+                 ) -> list[ProfileRun]:
+    """Each of ``runs`` (module docstring), their phases side by side on ``backend``
+    (default: this process)."""
     from assemblyzoo.training.backends import LocalBackend
 
     backend = backend or LocalBackend(1)
@@ -281,7 +290,8 @@ def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress:
     results = []
     for r, (args, t) in enumerate(zip(runs, trained, strict=True)):
         ordered = [row for i, (rr, _, _) in enumerate(tasks) if rr == r for row in rows[i]]
-        results.append(_result(args, t, ordered))
+        results.append(ProfileRun(_result(args, t, ordered),
+                                  next(row["example"] for row in ordered if "example" in row)))
     return results
 
 
@@ -293,7 +303,7 @@ def _models(rl: dict[str, Any] | None) -> dict[str, Any] | None:
 def run_benchmark(args: PerDecisionArgs, progress: bool = False, backend: Any = None
                   ) -> dict[str, Any]:
     """The JSON-ready result of one profile (module docstring), on ``backend``."""
-    return run_profiles([args], backend, progress)[0]
+    return run_profiles([args], backend, progress)[0].result
 
 
 METHODS: tuple[str, ...] = ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl",
@@ -337,7 +347,6 @@ def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
         "learning_curve": trained.curve,
         "efficiency_per_case": {k: [float(x) for x in v] for k, v in eff.items() if v},
-        "_example": next(r["example"] for r in rows if "example" in r),  # not written to JSON
     }
 
 

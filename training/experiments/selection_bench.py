@@ -65,10 +65,28 @@ class SelectionBenchArgs:
     forest_grid: tuple[dict[str, Any], ...] = FOREST_GRID
 
 
+@dataclass(frozen=True, slots=True)
+class SelectionRun:
+    """What :func:`select_and_score` computed: the JSON-ready ``result`` (module docstring)
+    and every selector as fitted on the training split (``fitted``, by name; ``train`` and
+    ``test``: the split's row indices), so that a caller uses them without fitting again."""
+
+    result: dict[str, Any]
+    fitted: dict[str, Any]
+    train: np.ndarray
+    test: np.ndarray
+
+
 def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
                   extended: np.ndarray | None = None) -> dict[str, Any]:
-    """The JSON-ready result on features ``x`` (n, 7) and efficiencies ``y`` (n, 32);
-    ``extended`` (n, m) adds a ``forest_extended`` row trained on ``[x, extended]``."""
+    """The JSON-ready result of :func:`select_and_score`."""
+    return select_and_score(x, y, args, extended).result
+
+
+def select_and_score(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
+                     extended: np.ndarray | None = None) -> SelectionRun:
+    """Every selector fitted and scored on features ``x`` (n, 7) and efficiencies ``y``
+    (n, 32); ``extended`` (n, m) adds a ``forest_extended`` row trained on ``[x, extended]``."""
     profile, seed, n_folds, plot = args.profile, args.seed, args.folds, args.plot
     forest_grid = args.forest_grid
     from assemblyzoo.policies.evaluation import (
@@ -118,7 +136,7 @@ def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
                          title=f"{profile}: {name}, test {sc.mean_efficiency:.2%}, closed gap "
                                f"{sc.closed_gap:.1%}")
             plots[name] = str(p)
-    return {
+    result = {
         "benchmark": "selection",
         "profile": profile,
         "cases": int(x.shape[0]), "n_train": int(train.size), "n_test": int(test.size),
@@ -142,6 +160,7 @@ def run_benchmark(x: np.ndarray, y: np.ndarray, args: SelectionBenchArgs,
         "plots": plots,
         "thesis": THESIS.get(profile),
     }
+    return SelectionRun(result, dict(fitted), train, test)
 
 
 def format_tables(result: dict[str, Any]) -> str:

@@ -65,5 +65,4 @@ def run(args: argparse.Namespace) -> int:
                                  limit, rl_steps=args.rl_steps, rung=args.rung)
     result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
         params, progress_enabled(args), backend))
-    result.pop("_example")
     return finish(args, result, lib.format_table)
