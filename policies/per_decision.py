@@ -26,6 +26,7 @@ children -1 or a later node, split features in range, one finite value per node.
 
 from __future__ import annotations
 
+import inspect
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -52,6 +53,12 @@ from assemblyzoo.planners.scheduling.spia_decisions import (
 )
 from assemblyzoo.policies.learned import export_trees
 from assemblyzoo.policies.origin import PolicyOrigin
+from assemblyzoo.policies.policy_checks import (
+    check_features_and_ids,
+    check_tree,
+    flatten_trees,
+    is_int,
+)
 
 FORMAT = "assemblyzoo-per-decision-policy"
 VERSION = 2
@@ -78,58 +85,17 @@ class DecisionRows:
         return np.vstack(self.x), np.asarray(self.y, dtype=np.float64)
 
 
-class PerDecisionPolicy:
-    """Extra-trees regressor of an outcome's regret; plays the outcome of least regret.
+class OutcomeChooser:
+    """What every per-decision learner plays (``PerDecisionPolicy``, the neural
+    ``policies/neural_scorer.NeuralPerDecisionPolicy``): at each decision the distinct
+    outcome of least ``predict``-ed regret; ``predict``'s first row is the base heuristic's
+    outcome, so ties go to it. A subclass sets ``base``, ``candidates`` and ``predict``."""
 
-    Parameters: ``base`` (the heuristic finishing the expert's rollouts and winning ties),
-    ``candidates`` (heuristic ids tried at each decision), ``n_estimators``,
-    ``min_samples_leaf``, ``random_state``. Fitted: ``tree_arrays_``, ``n_rows_``. ``origin``:
-    where it came from (``PolicyOrigin``; None: unknown, e.g. a version 1 file).
-    """
-
-    origin: PolicyOrigin | None = None
-
-    def __init__(self, base: int = 5, candidates: Sequence[int] = tuple(range(N_HEURISTICS)),
-                 n_estimators: int = 30, min_samples_leaf: int = 2,
-                 random_state: int = 0) -> None:
-        self.base = base
-        self.candidates = tuple(int(k) for k in candidates)
-        self.n_estimators = n_estimators
-        self.min_samples_leaf = min_samples_leaf
-        self.random_state = random_state
-
-    def fit(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> PerDecisionPolicy:
-        x = np.asarray(x, dtype=np.float64)
-        if x.ndim != 2 or x.shape[1] != len(MODEL_FEATURES) or len(y) != len(x):
-            raise ValueError(f"expected ({len(y)}, {len(MODEL_FEATURES)}) features, got "
-                             f"{x.shape}")
-        forest = ExtraTreesRegressor(n_estimators=int(self.n_estimators),
-                                     min_samples_leaf=int(self.min_samples_leaf),
-                                     random_state=int(self.random_state), n_jobs=1)
-        forest.fit(x, np.asarray(y, dtype=np.float64))
-        self.tree_arrays_ = export_trees(forest)
-        self.n_rows_ = int(len(x))
-        self._flat: Any = None
-        return self
+    base: int
+    candidates: tuple[int, ...]
 
     def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Predicted regret (h) of each row: every tree walked at once over flat arrays
-        (equal to ``learned.predict_trees``; tests compare them)."""
-        flat = getattr(self, "_flat", None)
-        if flat is None or flat[0] is not self.tree_arrays_:
-            flat = self._flat = (self.tree_arrays_, _flatten(self.tree_arrays_))
-        left, right, feat, thr, value, roots = flat[1]
-        z = np.atleast_2d(np.asarray(x, dtype=np.float32))
-        node = np.broadcast_to(roots, (z.shape[0], len(roots))).copy()
-        rows = np.arange(z.shape[0])[:, None]
-        while True:
-            inner = left[node] >= 0
-            if not inner.any():
-                break
-            n = np.where(inner, node, roots)  # leaves stay put below
-            go_left = z[rows, feat[n]] <= thr[n]
-            node = np.where(inner, np.where(go_left, left[n], right[n]), node)
-        return value[node].mean(axis=1)
+        raise NotImplementedError
 
     def choose(self, auction: SpiaAuction) -> tuple[SpiaAuction, int]:
         """The auction after the next decision, and the heuristic id played."""
@@ -152,6 +118,63 @@ class PerDecisionPolicy:
             auction, k = self.choose(auction)
             choices.append(k)
         return result_of(auction), choices
+
+
+class PerDecisionPolicy(OutcomeChooser):
+    """Extra-trees regressor of an outcome's regret; plays the outcome of least regret.
+
+    Parameters: ``base`` (the heuristic finishing the expert's rollouts and winning ties),
+    ``candidates`` (heuristic ids tried at each decision), ``n_estimators``,
+    ``min_samples_leaf``, ``random_state``. Fitted: ``tree_arrays_``, ``n_rows_``. ``origin``:
+    where it came from (``PolicyOrigin``; None: unknown, e.g. a version 1 file).
+    """
+
+    origin: PolicyOrigin | None = None
+
+    def __init__(self, base: int = 5, candidates: Sequence[int] = tuple(range(N_HEURISTICS)),
+                 n_estimators: int = 30, min_samples_leaf: int = 2,
+                 random_state: int = 0) -> None:
+        self.base = base
+        self.candidates = tuple(int(k) for k in candidates)
+        self.n_estimators = n_estimators
+        self.min_samples_leaf = min_samples_leaf
+        self.random_state = random_state
+
+    def fit(self, x: NDArray[np.float64], y: NDArray[np.float64],
+            group: NDArray[np.int64] | None = None) -> PerDecisionPolicy:
+        """Fit the forest on rows ``x`` and regrets ``y`` (h); ``group`` (each row's decision,
+        which the neural learner needs) is accepted and ignored: trees score rows alone."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != len(MODEL_FEATURES) or len(y) != len(x):
+            raise ValueError(f"expected ({len(y)}, {len(MODEL_FEATURES)}) features, got "
+                             f"{x.shape}")
+        forest = ExtraTreesRegressor(n_estimators=int(self.n_estimators),
+                                     min_samples_leaf=int(self.min_samples_leaf),
+                                     random_state=int(self.random_state), n_jobs=1)
+        forest.fit(x, np.asarray(y, dtype=np.float64))
+        self.tree_arrays_ = export_trees(forest)
+        self.n_rows_ = int(len(x))
+        self._flat: Any = None
+        return self
+
+    def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Predicted regret (h) of each row: every tree walked at once over flat arrays
+        (equal to ``learned.predict_trees``; tests compare them)."""
+        flat = getattr(self, "_flat", None)
+        if flat is None or flat[0] is not self.tree_arrays_:
+            flat = self._flat = (self.tree_arrays_, flatten_trees(self.tree_arrays_))
+        left, right, feat, thr, value, roots = flat[1]
+        z = np.atleast_2d(np.asarray(x, dtype=np.float32))
+        node = np.broadcast_to(roots, (z.shape[0], len(roots))).copy()
+        rows = np.arange(z.shape[0])[:, None]
+        while True:
+            inner = left[node] >= 0
+            if not inner.any():
+                break
+            n = np.where(inner, node, roots)  # leaves stay put below
+            go_left = z[rows, feat[n]] <= thr[n]
+            node = np.where(inner, np.where(go_left, left[n], right[n]), node)
+        return value[node].mean(axis=1)
 
     # -- files ----------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -185,13 +208,13 @@ class PerDecisionPolicy:
         _check_header(doc)
         trees = doc["trees"]
         for i, t in enumerate(trees):
-            _check_tree(t, f"trees[{i}]")
+            check_tree(t, f"trees[{i}]")
         params = doc.get("params", {})
         if not isinstance(params, dict) or not set(params) <= {
                 "n_estimators", "min_samples_leaf", "random_state"} or not all(
-                _is_int(v) for v in params.values()):
+                is_int(v) for v in params.values()):
             raise ValueError("params: integers n_estimators, min_samples_leaf, random_state")
-        if not _is_int(doc.get("n_rows", 0)):
+        if not is_int(doc.get("n_rows", 0)):
             raise ValueError("n_rows: an integer")
         pol = PerDecisionPolicy(doc["base"], doc["candidates"], **params)
         pol.tree_arrays_ = trees
@@ -208,10 +231,6 @@ class PerDecisionPolicy:
         return PerDecisionPolicy.from_dict(json.loads(Path(path).read_text()))
 
 
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
 def _check_header(doc: Any) -> None:
     """Format, version, features, heuristic ids and the list of trees (docs/formats.md)."""
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
@@ -220,89 +239,11 @@ def _check_header(doc: Any) -> None:
         raise ValueError(f"per-decision policy version {doc.get('version')!r} is not one this "
                          f"assemblyzoo reads ({', '.join(map(str, READABLE_VERSIONS))}); "
                          f"retrain it with this version's `train per-decision`")
-    if doc.get("features") != list(FEATURES):
-        raise ValueError("features: the file's feature names differ from this version's")
-    candidates = doc.get("candidates")
-    ids = [doc.get("base"), *(candidates if isinstance(candidates, list) else [])]
-    if not isinstance(candidates, list) or not candidates or not all(
-            _is_int(k) and 0 <= k < N_HEURISTICS for k in ids):
-        raise ValueError(f"base/candidates: heuristic ids must be ints in "
-                         f"0..{N_HEURISTICS - 1}")
+    check_features_and_ids(doc)
     trees = doc.get("trees")
     if not isinstance(trees, list) or not trees:
         raise ValueError("trees: a non-empty list of trees is required")
 
-
-def _check_tree(t: Any, where: str) -> None:
-    """One exported tree (``learned.export_trees``): five arrays of one length n; children
-    -1 (a leaf, both) or a later node; an inner node's split feature in range; one finite
-    value per node (a regressor's one output). Vectorised: a policy of many deep trees is
-    checked in milliseconds; the message names the first bad entry."""
-    keys = ("left", "right", "feature", "threshold", "value")
-    if not isinstance(t, dict) or set(t) != set(keys):
-        raise ValueError(f"{where}: an object with exactly {', '.join(keys)}")
-    n = len(t["left"]) if isinstance(t["left"], list) else 0
-    for key in keys:
-        if not isinstance(t[key], list) or len(t[key]) != n or n == 0:
-            raise ValueError(f"{where}.{key}: needs {n or 'one or more'} entries, like left")
-    arrays = {k: _integers(t[k], f"{where}.{k}") for k in ("left", "right", "feature")}
-    idx = np.arange(n)
-    for key in ("left", "right"):
-        c = arrays[key]
-        _first_bad(~((c == -1) | ((c > idx) & (c < n))), f"{where}.{key}",
-                   f"a child must be -1 or a later node in 0..{n - 1}")
-    leaf = arrays["left"] == -1
-    _first_bad(leaf != (arrays["right"] == -1), f"{where}.right", "a node has both children "
-               "or neither")
-    n_feat = len(MODEL_FEATURES)
-    f = arrays["feature"]
-    _first_bad(~leaf & ((f < 0) | (f >= n_feat)), f"{where}.feature",
-               f"a split feature must be in 0..{n_feat - 1}")
-    thr = _numbers(t["threshold"], f"{where}.threshold", (n,))
-    _first_bad(~np.isfinite(thr), f"{where}.threshold", "a finite number")
-    value = _numbers(t["value"], f"{where}.value", (n, 1))
-    _first_bad(~np.isfinite(value[:, 0]), f"{where}.value", "one finite number per node")
-
-
-def _integers(values: list[Any], where: str) -> NDArray[np.int64]:
-    """``values`` as int64, or ``ValueError`` when any is not an integer (bools included)."""
-    if not all(_is_int(v) for v in values):
-        bad = next(i for i, v in enumerate(values) if not _is_int(v))
-        raise ValueError(f"{where}[{bad}]: an integer, got {values[bad]!r}")
-    return np.asarray(values, dtype=np.int64)
-
-
-def _numbers(values: list[Any], where: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    """``values`` as float64 of ``shape`` (``ValueError`` naming ``where`` otherwise)."""
-    try:
-        out = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError):
-        out = np.empty(0)
-    if out.shape != shape or any(isinstance(v, bool) for v in values):
-        what = "numbers" if len(shape) == 1 else "one-number lists [v]"
-        raise ValueError(f"{where}: {shape[0]} {what}")
-    return out
-
-
-def _first_bad(bad: NDArray[np.bool_], where: str, why: str) -> None:
-    if bad.any():
-        raise ValueError(f"{where}[{int(np.flatnonzero(bad)[0])}]: {why}")
-
-
-def _flatten(trees: list[dict[str, list[Any]]]) -> tuple[NDArray, ...]:
-    """The trees as one node array each (children offset to global indices) and the roots."""
-    sizes = [len(t["left"]) for t in trees]
-    off = np.cumsum([0] + sizes[:-1])
-    left = np.concatenate([np.where(np.asarray(t["left"]) >= 0, np.asarray(t["left"]) + o, -1)
-                           for t, o in zip(trees, off, strict=True)])
-    right = np.concatenate([np.where(np.asarray(t["right"]) >= 0,
-                                     np.asarray(t["right"]) + o, -1)
-                            for t, o in zip(trees, off, strict=True)])
-    feat = np.concatenate([np.maximum(np.asarray(t["feature"]), 0) for t in trees])
-    thr = np.concatenate([np.asarray(t["threshold"], dtype=np.float64) for t in trees])
-    value = np.concatenate([np.asarray(t["value"], dtype=np.float64)[:, 0] for t in trees])
-    return (left.astype(np.int64), right.astype(np.int64), feat.astype(np.int64), thr, value,
-            off.astype(np.int64))
 
 
 # -- DAgger ------------------------------------------------------------------------------------
@@ -369,8 +310,9 @@ def dagger(process: DecisionProcess, episodes: Sequence[int], policy: Any,
            iterations: int = 3, progress: Callable[[int, int], None] | None = None
            ) -> tuple[Any, DecisionRows, list[int]]:
     """DAgger: expert roll-in first, then ``iterations - 1`` roll-ins with the policy fitted
-    on every row so far. ``policy`` has ``fit(x, y)`` and ``predict(x)``. Returns the policy,
-    the rows and the rows added per iteration."""
+    on every row so far. ``policy`` has ``predict(x)`` and ``fit(x, y, group)`` (``group``:
+    each row's decision, ``DecisionRows.group``; a ``fit(x, y)`` of two parameters is called
+    without it). Returns the policy, the rows and the rows added per iteration."""
     if iterations < 1:
         raise ValueError(f"iterations must be >= 1, got {iterations}")
     rows, added = DecisionRows(), []
@@ -380,7 +322,21 @@ def dagger(process: DecisionProcess, episodes: Sequence[int], policy: Any,
 
     for it in range(iterations):
         added.append(collect(process, episodes, rows, None if it == 0 else chooser))
-        policy.fit(*rows.arrays())
+        if _takes_group(policy.fit):
+            policy.fit(*rows.arrays(), np.asarray(rows.group))
+        else:
+            policy.fit(*rows.arrays())
         if progress:
             progress(it, len(rows.y))
     return policy, rows, added
+
+
+def _takes_group(fit: Callable[..., Any]) -> bool:
+    """Whether ``fit`` takes a third positional argument (the rows' decisions)."""
+    try:
+        params = list(inspect.signature(fit).parameters.values())
+    except (TypeError, ValueError):
+        return False
+    positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(p.kind in positional for p in params) >= 3 or any(
+        p.kind == inspect.Parameter.VAR_POSITIONAL for p in params)

@@ -301,3 +301,18 @@ def test_bench_per_decision__same_numbers_on_one_or_two_workers() -> None:
     assert one["sbs_heuristic"] == two["sbs_heuristic"]
     assert one["training"]["rows"] == two["training"]["rows"] > 0
     assert one["optimum"]["method_efficiency_mean"] == two["optimum"]["method_efficiency_mean"]
+
+
+def test_bench_per_decision__expert_iteration_curve_scores_apprentice_and_expert() -> None:
+    """With expert iterations the curve has DAgger's points, then the expert iterations',
+    each with its apprentice and its fortified expert, never below the apprentice on the
+    same held-out cases."""
+    from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
+
+    args = {**SMALL, "optimum_cases": 0, "train_cases": 2}
+    r = run_benchmark(PerDecisionArgs(**args, curve=True, expert_iterations=1))
+    curve = r["learning_curve"]
+    assert [c["kind"] for c in curve] == ["dagger", "expert"]
+    assert all(c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12 for c in curve)
+    assert curve[-1]["efficiency_mean"] == pytest.approx(
+        r["methods"]["learned_il"]["efficiency_mean"])

@@ -164,3 +164,39 @@ def test_train_per_decision_cli__ray_backend_gives_the_dagger_policy(reference, 
     assert _cli("--out", str(out), "--backend", "ray", "--workers", "1") == 0
     assert not ray.is_initialized()  # the cluster the command started is shut down again
     assert _model(PerDecisionPolicy.load(out)) == reference[0]
+
+
+def test_train_per_decision__expert_iterations_match_the_library_on_any_workers(tmp_path):
+    """``--expert-iterations 1`` after one DAgger iteration: the same policy as
+    ``expert_iteration`` itself (iteration 0 on SBS labels, then the fortified expert's), on
+    one worker or two, and a resumed run of the parts gives it again."""
+    from assemblyzoo.policies.expert_iteration import expert_iteration
+
+    args = PerDecisionTrainArgs(cases=2, iterations=1, expert_iterations=1, chunk=1)
+    cases = [generate_case(args.profile, case_seed(args.seed, args.first_case + c))
+             for c in range(args.cases)]
+    one, summary = train_per_decision(args, LocalBackend(1), out_dir=tmp_path / "p")
+    sbs = summary["sbs_heuristic"]
+    lib = expert_iteration([c.problem for c in cases], lambda: PerDecisionPolicy(base=sbs), sbs,
+                           iterations=2)
+    assert _model(one) == _model(lib.final)
+    assert summary["rows_per_iteration"] == lib.rows_added
+    assert summary["expert_iterations"] == 1 and summary["learner"] == "extra-trees"
+    assert sorted(p.name.split("-")[0] for p in (tmp_path / "p").glob("*.npz")) == [
+        "ei0", "ei0", "it0", "it0", "sbs", "sbs"]
+    two, _ = train_per_decision(args, LocalBackend(2))
+    again, resumed = train_per_decision(args, out_dir=tmp_path / "p", resume=True)
+    assert _model(two) == _model(one) == _model(again) and resumed["resumed_parts"] == 6
+
+
+def test_train_per_decision__neural_learner_writes_a_neural_file_that_plays(tmp_path):
+    from assemblyzoo.policies.per_decision_files import load_per_decision_policy
+
+    args = PerDecisionTrainArgs(cases=2, iterations=1, chunk=1, learner="neural")
+    policy, summary = train_per_decision(args, policy_path=tmp_path / "n.json")
+    back = load_per_decision_policy(tmp_path / "n.json")
+    assert type(back).__name__ == "NeuralPerDecisionPolicy" and summary["learner"] == "neural"
+    case = generate_case(args.profile, case_seed(args.seed, 0))
+    assert back.play(case.problem)[1] == policy.play(case.problem)[1]
+    with pytest.raises(ValueError, match="learner"):
+        PerDecisionTrainArgs(learner="forest")

@@ -398,12 +398,12 @@ def _trained_env(path: Path) -> str | None:
 def per_decision_file(path: str) -> EnvPolicy:
     """A per-decision policy file (``assemblyzoo train per-decision``) on ``wing_auction_v0``:
     the acting robot plays the heuristic the policy picks for the auction's next decision."""
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import load_per_decision_policy
 
     if not Path(path).is_file():
         raise UsageError(f"policy file {path} does not exist")
     try:
-        policy = PerDecisionPolicy.load(path)
+        policy = load_per_decision_policy(path)
     except (ValueError, UnicodeDecodeError) as exc:
         raise _read_error(path, exc) from None
 

@@ -167,11 +167,11 @@ def method_context(rung: Any, sbs: int, policies: Mapping[str, Any] | None = Non
     name -> ``PerDecisionPolicy`` or its document, ``PerDecisionPolicy.to_dict``)."""
     from assemblyzoo.envs.wing.ladder import cell_of
     from assemblyzoo.envs.wing.large_cell import large_ch5_plan
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
 
     r = cell_of(rung)
     plan = None if r.cell is None else large_ch5_plan(r.cell.pairs, r.cell.density)
-    loaded = {k: PerDecisionPolicy.from_dict(v) if isinstance(v, dict) else v
+    loaded = {k: policy_from_dict(v) if isinstance(v, dict) else v
               for k, v in (policies or {}).items()}
     return MethodContext(int(sbs), plan, loaded)
 

@@ -7,9 +7,9 @@ efficiencies and each iteration's labels computed per chunk of cases on a ``trai
 backend (the policy travels as its ``to_dict`` document) and put back in case order: the same
 policy whatever the backend, workers or completion order. With ``out_dir`` it resumes like a dataset
 (docs/formats.md#resume): ``manifest.json`` first, then each chunk atomically as
-``<stage>-LO-HI.npz`` (stage ``sbs`` or ``itI``; it records its run, stage and roll-in policy) with
-a ``.sha256`` sidecar; the manifest and part files are ``training.backends.parts``'s, shared with
-the SPIA dataset (issue 15).
+``<stage>-LO-HI.npz`` (stage ``sbs``, ``itI`` or, for expert iterations, ``eiK``; it records its
+run, stage and roll-in policy) with a ``.sha256`` sidecar; the manifest and part files are
+``training.backends.parts``'s, shared with the SPIA dataset (issue 15).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from assemblyzoo import __version__
 from assemblyzoo.columns import CH5_PROFILE_NAMES
 from assemblyzoo.envs.wing.ladder import parse_rung, rung_case
 from assemblyzoo.planners.scheduling.heuristics import N_HEURISTICS
+from assemblyzoo.policies.expert_iteration import HeuristicPolicy, policy_process
 from assemblyzoo.policies.origin import PolicyOrigin
 from assemblyzoo.policies.per_decision import (
     MODEL_FEATURES,
@@ -41,6 +42,7 @@ from assemblyzoo.policies.per_decision import (
     collect,
     spia_process,
 )
+from assemblyzoo.policies.per_decision_files import LEARNERS, policy_from_dict
 from assemblyzoo.policies.single_best import SingleBest
 from assemblyzoo.provenance import provenance
 from assemblyzoo.training.backends import Backend, LocalBackend
@@ -79,8 +81,18 @@ class PerDecisionTrainArgs:
     """cases per task and per part file"""
     rung: str = "S"
     """the size-ladder rung of the cases (``envs/wing/ladder.py``; S: the mock wing)"""
+    learner: str = "extra-trees"
+    """the regressor of the outcomes' regret: ``extra-trees`` or ``neural``
+    (``policies/per_decision_files.LEARNERS``)"""
+    expert_iterations: int = 0
+    """expert iterations after the DAgger ones: the expert is the fortified rollout over the
+    current policy (``policies/expert_iteration``), not over the SBS"""
 
     def __post_init__(self) -> None:
+        if self.learner not in LEARNERS:
+            raise ValueError(f"learner must be one of {LEARNERS}, got {self.learner!r}")
+        if self.expert_iterations < 0:
+            raise ValueError(f"expert_iterations must be >= 0, got {self.expert_iterations}")
         if self.profile not in PROFILES:
             raise ValueError(f"profile must be one of {PROFILES}, got {self.profile!r}")
         if parse_rung(self.rung).name != self.rung:
@@ -106,12 +118,31 @@ def label_chunk(task: tuple[str, int, int, int, str, int],
     """``collect``'s rows of cases LO..HI-1 of (profile, seed, LO, HI, rung, SBS), rolled in by
     the expert or ``policy_doc``'s policy: ``x`` (n, 54), ``y`` (n,) regret (h), ``sizes``
     (decisions,), ``case_rows`` (HI-LO,)."""
+    return _labels(task, policy_doc, expert=False)
+
+
+def expert_label_chunk(task: tuple[str, int, int, int, str, int],
+                       policy_doc: dict[str, Any] | None) -> Parts:
+    """``label_chunk`` of an expert iteration: rolled in by ``policy_doc``'s policy, each
+    outcome valued by its completion by that policy or by the SBS heuristic, whichever is
+    better (``expert_iteration.policy_process``, the fortified expert's values)."""
+    return _labels(task, policy_doc, expert=True)
+
+
+def _labels(task: tuple[str, int, int, int, str, int], policy_doc: dict[str, Any] | None,
+            expert: bool) -> Parts:
     profile, seed, lo, hi, rung, sbs = task
-    policy = None if policy_doc is None else PerDecisionPolicy.from_dict(policy_doc)
+    policy = None if policy_doc is None else policy_from_dict(policy_doc)
     chooser = None if policy is None else (  # ``dagger``'s roll-in chooser
         lambda state, opts, feats: int(np.argmin(policy.predict(feats))))
     problems = [rung_case(rung, profile, case_seed(seed, c)).problem for c in range(lo, hi)]
-    process, rows = spia_process(problems, base=sbs), DecisionRows()
+    if expert:
+        if policy is None:
+            raise ValueError("an expert iteration needs the policy it improves")
+        process = policy_process(problems, policy, fortify=(HeuristicPolicy(sbs),), tie=sbs)
+    else:
+        process = spia_process(problems, base=sbs)
+    rows = DecisionRows()
     per_case = [collect(process, [i], rows, chooser) for i in range(len(problems))]
     x = np.vstack(rows.x) if rows.x else np.empty((0, len(MODEL_FEATURES)))
     return {"cases": np.arange(lo, hi), "x": x, "y": np.asarray(rows.y, dtype=np.float64),
@@ -162,6 +193,16 @@ def _prepare(parts: Path, identity: dict[str, Any], resume: bool) -> None:
     prepare_folder(parts, identity, resume, names, ("*.npz", "*.sha256", "*.tmp"))
 
 
+def make_learner(learner: str, sbs: int, seed: int) -> Any:
+    """An unfitted policy of ``learner`` whose base (ties, the expert's completions) is the
+    SBS; the neural scorer's weights and batches are seeded by the dataset ``seed``."""
+    if learner == "neural":
+        from assemblyzoo.policies.neural_scorer import NeuralPerDecisionPolicy
+
+        return NeuralPerDecisionPolicy(base=sbs, random_state=seed)
+    return PerDecisionPolicy(base=sbs)
+
+
 def origin_of(args: PerDecisionTrainArgs, sbs: SingleBest) -> PolicyOrigin:
     """The policy file's provenance: the training cases of ``args``, their SBS, this code."""
     return PolicyOrigin(args.profile, args.rung, args.seed, args.first_case, args.cases, sbs,
@@ -172,15 +213,17 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
                        out_dir: str | Path | None = None, resume: bool = False,
                        progress: Callable[[int], None] | None = None,
                        policy_path: str | Path | None = None,
-                       on_iteration: Callable[[int, PerDecisionPolicy, int], None] | None = None
-                       ) -> tuple[PerDecisionPolicy, dict[str, Any]]:
-    """The DAgger policy of ``args`` on ``backend`` (default: this process) and a summary.
+                       on_iteration: Callable[[int, Any, int], None] | None = None
+                       ) -> tuple[Any, dict[str, Any]]:
+    """The DAgger policy of ``args`` on ``backend`` (default: this process) and a summary;
+    with ``args.expert_iterations``, that many expert iterations follow (stages ``eiK``).
 
     ``out_dir`` keeps the manifest and parts; ``resume=True`` refuses another run's manifest
     (``ResumeMismatchError``), recomputes bad parts (``summary["recomputed_parts"]``). The policy
     goes to ``policy_path`` (default ``out_dir/policy.json``); ``progress(n)``: n more cases
-    done, of cases * (iterations + 1); ``on_iteration(it, policy, rows)`` after each DAgger
-    iteration's fit (``dagger``'s ``progress``: the learning curve of ``bench per-decision``)."""
+    done, of cases * (iterations + expert iterations + 1); ``on_iteration(it, policy, rows)``
+    after each iteration's fit (``dagger``'s ``progress``: the learning curve of
+    ``bench per-decision``)."""
     t0 = time.perf_counter()
     rung_case(args.rung, args.profile, case_seed(args.seed, args.first_case))  # forks inherit it
     backend = backend or LocalBackend(1)
@@ -219,19 +262,24 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
     eff = np.vstack([a["eff"] for a in stage("sbs", heuristic_efficiencies, (args.rung,), {})])
     best = SingleBest.of(eff, args.profile, args.seed, args.first_case, args.rung)
     sbs = best.heuristic
-    policy, xs, ys, added = PerDecisionPolicy(base=sbs), [], [], []
+    policy, xs, ys, sizes, added = make_learner(args.learner, sbs, args.seed), [], [], [], []
     policy.origin = origin_of(args, best)
-    for it in range(args.iterations):
+    for it in range(args.iterations + args.expert_iterations):
         doc = None if it == 0 else policy.to_dict()
         digest = doc and hashlib.sha256(json.dumps(PerDecisionPolicy.model_part(doc),
                                                    sort_keys=True).encode()).hexdigest()
-        chunks = stage(f"it{it}", functools.partial(label_chunk, policy_doc=doc),
-                       (args.rung, sbs),
+        expert = it >= args.iterations  # DAgger's iterations first, then expert iterations
+        name = f"ei{it - args.iterations}" if expert else f"it{it}"
+        label = expert_label_chunk if expert else label_chunk
+        chunks = stage(name, functools.partial(label, policy_doc=doc), (args.rung, sbs),
                        {"sbs": sbs, "policy": digest})
         xs += [a["x"] for a in chunks]
         ys += [a["y"] for a in chunks]
+        sizes += [a["sizes"] for a in chunks]
         added.append(int(sum(len(a["y"]) for a in chunks)))
-        policy.fit(np.vstack(xs), np.concatenate(ys))
+        per_decision = np.concatenate(sizes)
+        policy.fit(np.vstack(xs), np.concatenate(ys),
+                   np.repeat(np.arange(len(per_decision)), per_decision))
         if on_iteration is not None:
             on_iteration(it, policy, int(sum(added)))
     out = Path(policy_path) if policy_path is not None else (
@@ -243,6 +291,7 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
     summary = {"out": None if out is None else str(out), "profile": args.profile,
                "cases": args.cases, "first_case": args.first_case, "seed": args.seed,
                "sbs_heuristic": sbs, "sbs": best.to_dict(), "rung": args.rung,
+               "learner": args.learner, "expert_iterations": args.expert_iterations,
                "rows": int(sum(added)), "rows_per_iteration": added,
                "seconds": time.perf_counter() - t0,
                "backend": getattr(backend, "describe", lambda: {"backend": backend.name})(),

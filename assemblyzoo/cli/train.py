@@ -60,6 +60,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="size-ladder rung of the training cases (or a generated wing "
                         "pairs=P[,density=D]; default S, the mock wing)")
     q.add_argument("--iterations", type=positive_int, default=3, help="DAgger iterations")
+    q.add_argument("--expert-iterations", type=non_negative_int, default=0,
+                   help="expert iterations after DAgger's: the expert is the fortified rollout "
+                        "over the current policy, not over the SBS (docs/wing-cell.md"
+                        "#expert-iteration)")
+    q.add_argument("--learner", default="extra-trees", choices=["extra-trees", "neural"],
+                   help="the regressor of each outcome's regret: extra-trees, or the neural "
+                        "candidate scorer (torch, CPU)")
     q.add_argument("--out", required=True,
                    help="the policy file to write (JSON); finished parts wait in OUT.parts/")
     q.add_argument("--workers", type=positive_int, default=1,
@@ -176,11 +183,12 @@ def _train_per_decision(args: argparse.Namespace) -> int:
     _check_per_decision_options(args)
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.cases,
                                first_case=args.first_case, seed=args.seed,
-                               iterations=args.iterations, chunk=args.chunk, rung=args.rung)
+                               iterations=args.iterations, chunk=args.chunk, rung=args.rung,
+                               learner=args.learner, expert_iterations=args.expert_iterations)
     parts = parts_folder(args.out)
     backend = open_backend(args, args.workers)
     try:
-        with progress_bar(total=args.cases * (args.iterations + 1),
+        with progress_bar(total=args.cases * (args.iterations + args.expert_iterations + 1),
                           enabled=progress_enabled(args), desc="per-decision labels",
                           unit="cases") as bar:
             policy, summary = train_per_decision(job, backend, parts, args.resume,

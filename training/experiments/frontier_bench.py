@@ -123,7 +123,7 @@ def read_policies(files: Sequence[str]) -> dict[str, dict[str, Any]]:
     from pathlib import Path
 
     from assemblyzoo.errors import UsageError
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
 
     out = {}
     for f in files:
@@ -132,7 +132,7 @@ def read_policies(files: Sequence[str]) -> dict[str, dict[str, Any]]:
             raise UsageError(f"--policy {f}: no such file")
         try:
             doc = json.loads(path.read_text())
-            PerDecisionPolicy.from_dict(doc)
+            policy_from_dict(doc)
         except (ValueError, UnicodeDecodeError) as exc:
             raise UsageError(f"--policy {f}: not a per-decision policy file ({exc})",
                              hint="write it with `assemblyzoo train per-decision`") from None
@@ -302,11 +302,11 @@ def _jsonable(v: Any) -> Any:
 def _policy_warnings(policies: dict[str, dict[str, Any]], args: FrontierArgs) -> list[str]:
     """A policy trained on another profile or rung than one it runs on (it still runs: a
     frontier measures how it carries over)."""
-    from assemblyzoo.policies.per_decision import PerDecisionPolicy
+    from assemblyzoo.policies.per_decision_files import policy_from_dict
 
     out = []
     for name, doc in policies.items():
-        origin = PerDecisionPolicy.from_dict(doc).origin
+        origin = policy_from_dict(doc).origin
         for r in args.rungs:
             for p in args.profiles:
                 why = None if origin is None else origin.mismatch(p, r)

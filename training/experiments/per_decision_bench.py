@@ -69,6 +69,11 @@ class PerDecisionArgs:
     cases still keep every worker busy (no number depends on it)"""
     rung: str = "S"
     """the size-ladder rung of every case (``envs/wing/ladder.py``; S: the mock wing)"""
+    learner: str = "extra-trees"
+    """the policy's regressor (``train per-decision --learner``)"""
+    expert_iterations: int = 0
+    """expert iterations after DAgger's (``train per-decision --expert-iterations``); with
+    ``curve``, each iteration's expert (the fortified rollout over it) is scored too"""
 
     def __post_init__(self) -> None:
         for name in ("cases", "train_cases", "chunk"):
@@ -113,14 +118,21 @@ def _held_case(args: PerDecisionArgs, c: int) -> Any:
     return rung_case(args.rung, args.profile, case_seed(args.seed, c))
 
 
-def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]) -> list[float]:
-    """Held-out efficiencies of cases LO..HI-1 under a DAgger iterate (the learning curve)."""
+def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]
+                 ) -> list[tuple[float, float | None]]:
+    """Held-out efficiencies of cases LO..HI-1 under an iterate (the learning curve) and,
+    with expert iterations, under its expert (the fortified rollout over it; else None)."""
+    from assemblyzoo.policies.expert_iteration import fortified_rollout
     from assemblyzoo.policies.per_decision_files import policy_from_dict
 
     args, doc, lo, hi = task
     policy = policy_from_dict(doc)
-    return [_efficiency(case, policy.play(case.problem)[0])
-            for case in (_held_case(args, c) for c in range(lo, hi))]
+    out: list[tuple[float, float | None]] = []
+    for case in (_held_case(args, c) for c in range(lo, hi)):
+        expert = (_efficiency(case, fortified_rollout(case.problem, policy)[0])
+                  if args.expert_iterations else None)
+        out.append((_efficiency(case, policy.play(case.problem)[0]), expert))
+    return out
 
 
 def _load_model(data: bytes | None) -> Any:
@@ -238,14 +250,22 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
         tasks = [(args, doc, lo, hi) for lo, hi in _chunks(args.cases, args.chunk)]
         done = dict(backend.imap_unordered(_curve_chunk, tasks))
         e = [v for i in range(len(tasks)) for v in done[i]]
-        curve.append({"iteration": it + 1, "rows": n_rows, "efficiency_mean": float(np.mean(e))})
+        point: dict[str, Any] = {
+            "iteration": it + 1, "rows": n_rows,
+            "kind": "expert" if it >= args.dagger_iterations else "dagger",
+            "efficiency_mean": float(np.mean([a for a, _ in e]))}
+        if args.expert_iterations:
+            point["expert_efficiency_mean"] = float(np.mean([b for _, b in e]))
+        curve.append(point)
         curve_s[0] += time.perf_counter() - t
 
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.train_cases,
                                first_case=args.cases, seed=args.seed,
                                iterations=args.dagger_iterations, chunk=args.chunk,
-                               rung=args.rung)
-    with progress_bar(total=args.train_cases * (args.dagger_iterations + 1), enabled=progress,
+                               rung=args.rung, learner=args.learner,
+                               expert_iterations=args.expert_iterations)
+    total = args.train_cases * (args.dagger_iterations + args.expert_iterations + 1)
+    with progress_bar(total=total, enabled=progress,
                       desc=f"per-decision {args.profile} labels", unit="cases") as bar:
         policy, summary = train_per_decision(job, backend, progress=bar.update,
                                              on_iteration=score)
@@ -415,6 +435,11 @@ def format_table(result: dict[str, Any]) -> str:
     tr = result["training"]
     lines.append(f"training: {tr['seconds']:.1f} s, {tr['rows']} rows "
                  f"{tr['rows_per_iteration']}")
+    for p in result["learning_curve"]:
+        expert = p.get("expert_efficiency_mean")
+        lines.append(f"  iteration {p['iteration']} ({p.get('kind', 'dagger')}, {p['rows']} rows):"
+                     f" policy {100 * p['efficiency_mean']:.2f} %"
+                     + ("" if expert is None else f", its expert {100 * expert:.2f} %"))
     o = result["optimum"]
     if o:
         lines += [f"on the {o['cases']} optimum cases (held-out cases 0..{o['cases'] - 1}; "

@@ -35,6 +35,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="training cases, disjoint from the held-out")
     parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
                         help="DAgger iterations (the first rolls in with the expert)")
+    parser.add_argument("--expert-iterations", type=non_negative_int,
+                        default=d.expert_iterations,
+                        help="expert iterations after DAgger's (the expert: the fortified "
+                             "rollout over the current policy)")
+    parser.add_argument("--learner", default=d.learner, choices=["extra-trees", "neural"],
+                        help="the policy's regressor of each outcome's regret")
+    parser.add_argument("--curve", action="store_true",
+                        help="score every iteration's policy on the held-out cases (and, with "
+                             "--expert-iterations, its expert): the learning curve")
     parser.add_argument("--optimum-cases", type=non_negative_int, default=d.optimum_cases,
                         help="held-out cases also solved by CP-SAT")
     parser.add_argument("--optimum-limit", type=positive_float, default=None,
@@ -62,7 +71,9 @@ def run(args: argparse.Namespace) -> int:
         args.optimum_limit)
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                                  args.dagger_iterations, args.optimum_cases,
-                                 limit, rl_steps=args.rl_steps, rung=args.rung)
+                                 limit, curve=args.curve, rl_steps=args.rl_steps,
+                                 rung=args.rung, learner=args.learner,
+                                 expert_iterations=args.expert_iterations)
     result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
         params, progress_enabled(args), backend))
     return finish(args, result, lib.format_table)
