@@ -380,3 +380,79 @@ def test_bench_frontier__resume_without_parts_is_exit_2(tmp_path: Path, capsys) 
     code = main([*FAST, "--resume", "--json", str(tmp_path / "f.json")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error: --resume needs --parts DIR"), err
+
+
+# -- --merge: one frontier from the parts of separate runs ----------------------------------
+
+MERGE_RUN = ["bench", "frontier", "--cases", "2", "--train-cases", "2", "--cpsat-limits", "0.5",
+             "--rollout-budgets", "4", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, dict]:
+    """Rung S ch5-1 and rung S ch5-2, each its own run with its own parts folder."""
+    tmp = tmp_path_factory.mktemp("merge")
+    docs = []
+    for profile in ("ch5-1", "ch5-2"):
+        out = tmp / f"{profile}.json"
+        assert main([*MERGE_RUN, "--rungs", "S", "--profiles", profile, "--parts",
+                     str(tmp / profile), "--json", str(out)]) == 0
+        docs.append(json.loads(out.read_text()))
+    return tmp, docs[0], docs[1]
+
+
+def test_bench_frontier_merge__each_block_as_its_run_gave_it_exponents_over_all(
+        two_runs: tuple[Path, dict, dict]) -> None:
+    from assemblyzoo.training.experiments.frontier_bench import CaseRow, Score, _cost_exponents
+    from assemblyzoo.training.scale import growth_exponent
+
+    tmp, one, two = two_runs
+    out = tmp / "merged.json"
+    assert main(["bench", "frontier", "--merge", str(tmp / "ch5-1"), str(tmp / "ch5-2"),
+                 "--json", str(out), "--quiet"]) == 0
+    merged = json.loads(out.read_text())
+    assert merged["rungs"]["S"] == {"ch5-1": one["rungs"]["S"]["ch5-1"],
+                                    "ch5-2": two["rungs"]["S"]["ch5-2"]}
+    rows = []
+    for doc, p in ((one, "ch5-1"), (two, "ch5-2")):
+        pc = doc["rungs"]["S"][p]["per_case"]
+        for i, tasks in enumerate(pc["tasks"]):
+            scores = {k: Score(pc["efficiency"][k][i], 0.0, pc["ms"][k][i], None, None)
+                      for k in pc["ms"]}
+            rows.append(CaseRow(i, 0, tasks, scores))
+    want = _cost_exponents(rows, [], growth_exponent)[0]  # SPIA's and the rollout's ms
+    assert merged["cost_exponents"]["spia"] == pytest.approx(want["spia"])
+    assert merged["cost_exponents"]["rollout"] == pytest.approx(want["rollout"])
+    assert merged["cost_exponent_cases"]["spia"] == 4
+    assert [m["folder"] for m in merged["meta"]["merged_from"]] == [str(tmp / "ch5-1"),
+                                                                   str(tmp / "ch5-2")]
+
+
+@pytest.mark.parametrize("case", ["twice", "unfinished", "other-limits", "with-rungs", "none"])
+def test_bench_frontier_merge__refuses_with_one_line_and_exit_2(
+        two_runs: tuple[Path, dict, dict], tmp_path: Path, capsys, case: str) -> None:
+    import shutil
+
+    tmp, _, _ = two_runs
+    a, b = tmp / "ch5-1", tmp_path / "copy"
+    shutil.copytree(tmp / "ch5-2", b)
+    folders, extra, want = [str(a), str(b)], [], ""
+    if case == "twice":
+        folders, want = [str(a), str(a)], "is in an earlier folder too"
+    elif case == "unfinished":
+        next(b.glob("held-out-*.json")).unlink()
+        want = "is unfinished or damaged at cases"
+    elif case == "other-limits":
+        manifest = json.loads((b / "manifest.json").read_text())
+        (b / "manifest.json").write_text(json.dumps({**manifest, "cpsat_limits": [2.0]}))
+        want = "its cpsat limits differs from"
+    elif case == "with-rungs":
+        extra, want = ["--rungs", "M"], "--rungs does not apply with --merge"
+    else:
+        folders, want = [str(tmp_path / "nothing")], "no readable manifest.json"
+    code = main(["bench", "frontier", "--merge", *folders, *extra, "--json",
+                 str(tmp_path / "m.json"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
+    assert want in err, err
+    assert not (tmp_path / "m.json").exists()

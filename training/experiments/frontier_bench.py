@@ -239,8 +239,6 @@ def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = Non
     from assemblyzoo.provenance import provenance
     from assemblyzoo.training.backends import LocalBackend
     from assemblyzoo.training.experiments.frontier_parts import FrontierParts
-    from assemblyzoo.training.experiments.frontier_stats import rung_result
-    from assemblyzoo.training.scale import growth_exponent
 
     clock = time.perf_counter()
     backend = backend or LocalBackend(1)
@@ -269,26 +267,34 @@ def run_benchmark(args: FrontierArgs, progress: bool = False, backend: Any = Non
             bar.update(len(rows))
             bar.set_postfix_str(f"rung {tasks[i][0]} {tasks[i][1]} cases {rows[0].case}.."
                                 f"{rows[-1].case}")
-    rungs: dict[str, dict[str, Any]] = {}
-    every: list[CaseRow] = []
-    for r, p in keys:
-        rows = [row for i, t in enumerate(tasks) if t[:2] == (r, p) for row in done[i]]
-        every += rows
-        rungs.setdefault(r, {})[p] = rung_result(r, p, rows, methods, sbs[(r, p)], args.seed)
-    exponents, counts = _cost_exponents(every, methods, growth_exponent)
-    warnings = _policy_warnings(policies, args)
-    result = {
-        "benchmark": "frontier", "rungs": rungs, "cost_exponents": exponents,
-        "cost_exponent_cases": counts,
-        "meta": {"args": _jsonable(asdict(args)), **provenance(),
-                 "backend": backend.name, "workers": backend.workers,
-                 "methods": [m.name for m in methods],
-                 "seconds": time.perf_counter() - clock, "warnings": warnings,
-                 "parts": None if store is None else str(store.folder),
-                 "resumed_parts": len(tasks) - len(todo),
-                 "recomputed_parts": [] if store is None else store.recomputed},
-    }
+    blocks = {(r, p): [row for i, t in enumerate(tasks) if t[:2] == (r, p) for row in done[i]]
+              for r, p in keys}
+    result = assemble(blocks, sbs, methods, args.seed)
+    result["meta"] = {
+        "args": _jsonable(asdict(args)), **provenance(),
+        "backend": backend.name, "workers": backend.workers,
+        "methods": [m.name for m in methods],
+        "seconds": time.perf_counter() - clock, "warnings": _policy_warnings(policies, args),
+        "parts": None if store is None else str(store.folder),
+        "resumed_parts": len(tasks) - len(todo),
+        "recomputed_parts": [] if store is None else store.recomputed}
     return result
+
+
+def assemble(blocks: dict[tuple[str, str], list[CaseRow]], sbs: dict[tuple[str, str], Any],
+             methods: Sequence[Any], seed: int) -> dict[str, Any]:
+    """The result's ``rungs`` (one ``rung_result`` per (rung, profile) of ``blocks``, in its
+    order) and the cost exponents over every row of them all (without ``meta``)."""
+    from assemblyzoo.training.experiments.frontier_stats import rung_result
+    from assemblyzoo.training.scale import growth_exponent
+
+    rungs: dict[str, dict[str, Any]] = {}
+    for (r, p), rows in blocks.items():
+        rungs.setdefault(r, {})[p] = rung_result(r, p, rows, methods, sbs[(r, p)], seed)
+    every = [row for rows in blocks.values() for row in rows]
+    exponents, counts = _cost_exponents(every, methods, growth_exponent)
+    return {"benchmark": "frontier", "rungs": rungs, "cost_exponents": exponents,
+            "cost_exponent_cases": counts}
 
 
 def _jsonable(v: Any) -> Any:

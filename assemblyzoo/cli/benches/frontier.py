@@ -126,9 +126,46 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true",
                         help="continue the interrupted run whose finished parts are in "
                              "--parts DIR (same options)")
+    parser.add_argument("--merge", metavar="DIR", nargs="+", default=None,
+                        help="compute nothing: one frontier from the --parts folders of "
+                             "finished runs (other rungs or profiles, one method set), the "
+                             "cost exponents fitted over them all")
     parser.add_argument("--plot", metavar="DIR", default=None,
                         help="write frontier_<rung>.png into DIR")
     add_json_option(parser)
+
+
+#: the options that say what to compute, which ``--merge`` reads from the folders instead
+COMPUTE_OPTIONS = ("rungs", "profiles", "cases", "train_cases", "seed", "cpsat_limits",
+                   "rollout_budgets", "policy", "workers", "backend", "address", "chunk",
+                   "parts", "resume")
+
+
+def _run_merge(args: argparse.Namespace) -> int:
+    """``--merge DIR ...``: refuse the computing options (they are the folders'), merge."""
+    from assemblyzoo.training.experiments.frontier_merge import merge_parts
+
+    defaults = _defaults()
+    for name in COMPUTE_OPTIONS:
+        option = "--" + name.replace("_", "-")
+        if getattr(args, name, None) != defaults.get(name):
+            refuse_option(option, "does not apply with --merge (each folder's run has its own)")
+    try:
+        result = merge_parts(args.merge)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.plot is not None:
+        from assemblyzoo.training.experiments.frontier_plot import plot_frontiers
+
+        result["plots"] = plot_frontiers(result, args.plot)
+    return finish(args, result, lib.format_table)
+
+
+def _defaults() -> dict[str, Any]:
+    """Each computing option's parsed value when not given (what ``--merge`` accepts)."""
+    parser = argparse.ArgumentParser()
+    configure(parser)
+    return {k: v for k, v in vars(parser.parse_args([])).items() if k in COMPUTE_OPTIONS}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -137,6 +174,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise UsageError(f"--plot {args.plot} is a file, not a folder")
+    if args.merge is not None:
+        return _run_merge(args)
     if args.resume and args.parts is None:
         refuse_option("--resume", "needs --parts DIR (the folder of the run to continue)")
     if args.parts is not None and Path(args.parts).exists() and not Path(args.parts).is_dir():
