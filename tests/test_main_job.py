@@ -240,5 +240,12 @@ def test_main_job__frontier_of_rungs_s_and_m_with_figures(job) -> None:
         assert "per_case" not in block
         assert (Path(args.out) / "figures" / f"frontier_{rung}.png").read_bytes()[:4] == \
             b"\x89PNG"
+        # the per-decision stage's policy (trained on rung S) on every rung, issue 23
+        learned = block["methods"][f"policy:per-decision-{args.profile}"]
+        assert 0 < learned["efficiency_mean"] <= 1 and learned["ms_per_case_median"] > 0
+    policy = Path(args.out) / result["per_decision"]["profiles"][args.profile]["policy_file"]
+    assert json.loads(policy.read_text())["training"]["rung"] == "S"
+    assert any("trained on size rung S, the env is rung M" in w
+               for w in result["frontier"]["meta"]["warnings"])
     assert "Size ladder: every method on one frontier" in (Path(args.out) / "report.md"
                                                             ).read_text()

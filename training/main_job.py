@@ -130,12 +130,20 @@ def fidelity_stage(args: MainJobArgs, out: Path, frame: pd.DataFrame,
         backend.close()
 
 
-def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | None:
+def policy_path(out: Path, profile: str) -> Path:
+    """Where the per-decision stage keeps its policy of ``profile`` (a ``train per-decision``
+    file; the frontier stage plays it on every rung, ``evaluate --policy`` reads it)."""
+    return out / "policies" / f"per-decision-{profile}.json"
+
+
+def per_decision_stage(args: MainJobArgs, out: Path, figures: Path) -> dict[str, Any] | None:
     """Stage 4: per-decision selection (issue 14) on seed B's wing, for both failure profiles,
     their phases side by side on the backend (``per_decision_bench.run_profiles``):
     ``per_decision_cases`` held-out cases, ``per_decision_train_cases`` others trained on, the
     CP-SAT optimum on the first ``per_decision_optimum_cases`` held-out cases; the Gantt chart
-    of the job's profile's first held-out case and the learning curves go to ``figures``."""
+    of the job's profile's first held-out case and the learning curves go to ``figures``, each
+    profile's policy to ``policy_path``."""
+    from assemblyzoo.jsonio import write_json_file
     from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_profiles
     from assemblyzoo.training.report import figures as fig
 
@@ -157,6 +165,10 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
     for profile, run in zip(order, results, strict=True):
         result = {k: v for k, v in run.result.items() if k != "efficiency_per_case"}
         profiles[profile] = result
+        path = policy_path(out, profile)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_json_file(path, run.policy_doc)
+        result["policy_file"] = str(path.relative_to(out))
         fig.learning_curve(result["learning_curve"], result["methods"],
                            figures / f"per_decision_curve_{profile}.png")
     case = example["case"]
@@ -179,16 +191,19 @@ def per_decision_stage(args: MainJobArgs, figures: Path) -> dict[str, Any] | Non
     return {"profiles": profiles, "gantt_profile": args.profile}
 
 
-def frontier_stage(args: MainJobArgs, figures: Path) -> dict[str, Any]:
+def frontier_stage(args: MainJobArgs, out: Path, figures: Path) -> dict[str, Any]:
     """Stage 5: every leftover method on one quality-time frontier on rungs S and M of the
-    size ladder (``bench frontier``, issue 22) for the job's profile, on the backend;
+    size ladder (``bench frontier``, issue 22) for the job's profile, on the backend, with
+    the per-decision stage's policy (trained on rung S) played on both rungs (issue 23);
     ``frontier_<rung>.png`` go to ``figures``. The per-case rows stay out of the result."""
     from assemblyzoo.training.experiments.frontier_bench import FrontierArgs, run_benchmark
     from assemblyzoo.training.experiments.frontier_plot import plot_frontiers
 
+    policy = policy_path(out, args.profile)
     fa = FrontierArgs(rungs=FRONTIER_RUNGS, profiles=(args.profile,), cases=args.frontier_cases,
                       seed=args.seed, train_cases=args.frontier_train_cases,
-                      cpsat_limits=tuple(args.frontier_limits), rollout_budgets=(64,))
+                      cpsat_limits=tuple(args.frontier_limits), rollout_budgets=(64,),
+                      policy_files=(str(policy),) if policy.exists() else ())
     backend = _backend(args)
     try:
         result = run_benchmark(fa, args.progress, backend)
@@ -356,9 +371,9 @@ def run_main_job(args: MainJobArgs) -> dict[str, Any]:
                                 lambda: fidelity_stage(args, out, frame, bar.update))
     with stage("per_decision"):
         per_decision = _load_or_run("per_decision", args, out,
-                                    lambda: per_decision_stage(args, figures))
+                                    lambda: per_decision_stage(args, out, figures))
     with stage("frontier"):
-        frontier = _load_or_run("frontier", args, out, lambda: frontier_stage(args, figures))
+        frontier = _load_or_run("frontier", args, out, lambda: frontier_stage(args, out, figures))
     with stage("example"):
         example = example_stage(frame, selection, args, fitted.get("selector"))
     with stage("report"):

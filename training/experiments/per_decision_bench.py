@@ -275,12 +275,14 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
 
 @dataclass(frozen=True, slots=True)
 class ProfileRun:
-    """One run of :func:`run_profiles`: its JSON-ready ``result`` (module docstring) and the
+    """One run of :func:`run_profiles`: its JSON-ready ``result`` (module docstring), the
     first held-out case's schedules per method (``example``: the case and each method's
-    ``SpiaResult``, objects for the report's Gantt chart, not JSON)."""
+    ``SpiaResult``, objects for the report's Gantt chart, not JSON) and the policy."""
 
     result: dict[str, Any]
     example: dict[str, Any]
+    policy_doc: dict[str, Any]
+    """the trained per-decision policy's file document (``policy.to_dict()``)"""
 
 
 def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress: bool = False
@@ -311,7 +313,8 @@ def run_profiles(runs: Sequence[PerDecisionArgs], backend: Any = None, progress:
     for r, (args, t) in enumerate(zip(runs, trained, strict=True)):
         ordered = [row for i, (rr, _, _) in enumerate(tasks) if rr == r for row in rows[i]]
         results.append(ProfileRun(_result(args, t, ordered),
-                                  next(row["example"] for row in ordered if "example" in row)))
+                                  next(row["example"] for row in ordered if "example" in row),
+                                  t.policy_doc))
     return results
 
 
