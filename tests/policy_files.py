@@ -40,3 +40,29 @@ def per_decision_file(name: str, profile: str | None = None, bad_child: bool = F
             tree["left"][inner] = len(tree["left"]) + 7
         (tmp / name).write_text(json.dumps(doc))
     return setup
+
+
+def env_matches_play(policy: object, path: Path, seed: int = 5) -> None:
+    """Save ``policy`` to ``path``, play the file through ``evaluate --policy``'s policy on
+    ``wing_auction_v0`` (reset with ``seed``) and assert the episode's final efficiency is the
+    one the policy reaches on the same case by itself (``policy.play``)."""
+    from assemblyzoo.envs import wing_auction_v0
+    from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
+    from assemblyzoo.training.env_policies import make_policy
+
+    policy.save(path)  # type: ignore[attr-defined]
+    act = make_policy(str(path))
+    assert act.envs == ("wing_auction_v0",) and act.is_file
+    env = wing_auction_v0.env()
+    env.reset(seed=seed)
+    case = env.unwrapped.core.case
+    final = None
+    for _agent in env.agent_iter():
+        _obs, r, term, trunc, _info = env.last()
+        if term or trunc:
+            final = r if final is None else final
+            env.step(None)
+        else:
+            env.step(act(env.unwrapped, _obs))
+    alone, _ = policy.play(case.problem)  # type: ignore[attr-defined]
+    assert final == pytest.approx(efficiency_eq_5_3(case, alone.makespan, alone.tool_changes))

@@ -210,25 +210,7 @@ def test_policy_from_dict__dispatches_on_the_learner(real, tmp_path):
 def test_neural_policy_file__drives_wing_auction_v0_as_it_plays_alone(real, tmp_path):
     """``evaluate --policy FILE``'s policy of a neural file on the PettingZoo env gives the
     schedule the policy makes on the same case by itself."""
-    from assemblyzoo.envs import wing_auction_v0
-    from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
-    from assemblyzoo.training.env_policies import make_policy
+    from tests.policy_files import env_matches_play
 
     neural, _ = real
-    path = tmp_path / "neural.json"
-    neural.save(path)
-    act = make_policy(str(path))
-    assert act.envs == ("wing_auction_v0",) and act.is_file
-    env = wing_auction_v0.env()
-    env.reset(seed=5)
-    case = env.unwrapped.core.case
-    final = None
-    for _agent in env.agent_iter():
-        obs, r, term, trunc, info = env.last()
-        if term or trunc:
-            final = r if final is None else final
-            env.step(None)
-        else:
-            env.step(act(env.unwrapped, obs))
-    alone, _ = neural.play(case.problem)
-    assert final == pytest.approx(efficiency_eq_5_3(case, alone.makespan, alone.tool_changes))
+    env_matches_play(neural, tmp_path / "neural.json")

@@ -261,27 +261,11 @@ def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heur
 def test_per_decision_policy_file__drives_wing_auction_v0_as_it_plays_alone(trained, tmp_path):
     """``evaluate --policy PATH``'s policy on the PettingZoo env gives the schedule the
     policy makes on the same case by itself."""
-    from assemblyzoo.envs import wing_auction_v0
-    from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
     from assemblyzoo.training.env_policies import make_policy
+    from tests.policy_files import env_matches_play
 
     policy, _ = trained
-    path = tmp_path / "p.json"
-    policy.save(path)
-    act = make_policy(str(path))
-    env = wing_auction_v0.env()
-    env.reset(seed=5)
-    case = env.unwrapped.core.case
-    final = None
-    for _agent in env.agent_iter():
-        obs, r, term, trunc, info = env.last()
-        if term or trunc:
-            final = r if final is None else final
-            env.step(None)
-        else:
-            env.step(act(env.unwrapped, obs))
-    alone, _ = policy.play(case.problem)
-    assert final == pytest.approx(efficiency_eq_5_3(case, alone.makespan, alone.tool_changes))
+    env_matches_play(policy, tmp_path / "p.json")
     with pytest.raises(ValueError, match="does not exist"):
         make_policy(str(tmp_path / "missing.json"))
 

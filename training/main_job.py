@@ -38,10 +38,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from assemblyzoo.columns import CH5_PROFILE_NAMES
-from assemblyzoo.policies.features import efficiency_columns
 from assemblyzoo.progress import progress_bar
 from assemblyzoo.training.main_job_args import PRESETS, MainJobArgs, preset_args
-from assemblyzoo.training.main_job_summary import format_summary, headline, learned_selector
+from assemblyzoo.training.main_job_summary import (
+    format_summary,
+    headline,
+    learned_selector,
+    table_5_4,
+)
 
 if TYPE_CHECKING:  # pandas is imported by the stages that use it: ``run --help`` stays light
     import pandas as pd
@@ -214,33 +218,6 @@ def frontier_stage(args: MainJobArgs, out: Path, figures: Path) -> dict[str, Any
         for block in by_profile.values():
             block.pop("per_case", None)
     return result
-
-
-def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
-    """Seed B Table 5.4 on every case: baseline, SPIA over all 32 heuristics, top heuristic."""
-    from assemblyzoo.training.experiments.spia_bench import THESIS, THESIS_TOP_ID
-
-    eff = frame[efficiency_columns()].to_numpy()
-    mean = eff.mean(axis=0)
-    top = int(np.argmax(mean))
-
-    def stats(v: np.ndarray) -> dict[str, float]:
-        return {"efficiency_min": float(v.min()), "efficiency_mean": float(v.mean()),
-                "efficiency_max": float(v.max())}
-
-    return {
-        "methods": {"baseline": stats(frame["baseline_efficiency"].to_numpy()),
-                    "spia_avg": stats(eff.mean(axis=1)),
-                    "spia_top": {**stats(eff[:, top]), "heuristic_id": top}},
-        "ranking": [int(k) for k in np.argsort(-mean, kind="stable")],
-        "heuristic_mean_efficiency": [float(v) for v in mean],
-        "tool_changes_mean": {"baseline": float(frame["baseline_tool_changes"].mean()),
-                              "spia_top": float(frame[f"tool_changes_{top:02d}"].mean())},
-        "tasks_per_case_mean": float(frame["n_tasks"].mean()),
-        "separation_violations": int(frame["separation_violations"].sum()),
-        "thesis": ({**THESIS[profile], "top_heuristic_id": THESIS_TOP_ID}
-                   if profile in THESIS else None),
-    }
 
 
 def selection_stage(frame: pd.DataFrame, args: MainJobArgs, figures: Path) -> Any:

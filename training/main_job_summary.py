@@ -4,7 +4,14 @@ and the report's Summary (Tables 5.4 and 5.6 and the per-decision result, issue 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from assemblyzoo.policies.features import efficiency_columns
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: the learned selector of the headline and the example case: chosen in advance (the strongest
 #: in ``bench selection``'s CV), never by its score on the test cases it is reported on
@@ -115,3 +122,30 @@ def format_summary(result: dict[str, Any]) -> str:
         *format_per_decision(h.get("per_decision") or {}),
         f"report: {Path(c['out']) / 'report.html'}",
     ])
+
+
+def table_5_4(frame: pd.DataFrame, profile: str) -> dict[str, Any]:
+    """Seed B Table 5.4 on every case: baseline, SPIA over all 32 heuristics, top heuristic."""
+    from assemblyzoo.training.experiments.spia_bench import THESIS, THESIS_TOP_ID
+
+    eff = frame[efficiency_columns()].to_numpy()
+    mean = eff.mean(axis=0)
+    top = int(np.argmax(mean))
+
+    def stats(v: np.ndarray) -> dict[str, float]:
+        return {"efficiency_min": float(v.min()), "efficiency_mean": float(v.mean()),
+                "efficiency_max": float(v.max())}
+
+    return {
+        "methods": {"baseline": stats(frame["baseline_efficiency"].to_numpy()),
+                    "spia_avg": stats(eff.mean(axis=1)),
+                    "spia_top": {**stats(eff[:, top]), "heuristic_id": top}},
+        "ranking": [int(k) for k in np.argsort(-mean, kind="stable")],
+        "heuristic_mean_efficiency": [float(v) for v in mean],
+        "tool_changes_mean": {"baseline": float(frame["baseline_tool_changes"].mean()),
+                              "spia_top": float(frame[f"tool_changes_{top:02d}"].mean())},
+        "tasks_per_case_mean": float(frame["n_tasks"].mean()),
+        "separation_violations": int(frame["separation_violations"].sum()),
+        "thesis": ({**THESIS[profile], "top_heuristic_id": THESIS_TOP_ID}
+                   if profile in THESIS else None),
+    }

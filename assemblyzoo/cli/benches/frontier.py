@@ -58,17 +58,25 @@ def profiles(text: str) -> list[str]:
     return out
 
 
+def _each(text: str, option: str, convert: type, expected: str, valid: Any, rule: str
+          ) -> list[Any]:
+    """A comma-separated list of ``convert`` values, each passing ``valid`` (else ``rule``)."""
+    out = []
+    for p in _listed(text, option):
+        try:
+            v = convert(p)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {p!r}") from None
+        if not valid(v):
+            raise argparse.ArgumentTypeError(f"{rule}, got {p!r}")
+        out.append(v)
+    return out
+
+
 def limits(text: str) -> list[float]:
     """``--cpsat-limits``: comma-separated seconds > 0."""
-    out = []
-    for p in _listed(text, "limit"):
-        try:
-            v = float(p)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected seconds, got {p!r}") from None
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"a limit is a number of seconds > 0, got {p!r}")
-        out.append(v)
+    out = _each(text, "limit", float, "seconds", lambda v: math.isfinite(v) and v > 0,
+                "a limit is a number of seconds > 0")
     if len({f"{v:g}" for v in out}) != len(out):
         raise argparse.ArgumentTypeError(f"each limit once, got {text!r}")
     return out
@@ -76,16 +84,8 @@ def limits(text: str) -> list[float]:
 
 def budgets(text: str) -> list[int]:
     """``--rollout-budgets``: comma-separated completion counts >= 1."""
-    out = []
-    for p in _listed(text, "budget"):
-        try:
-            v = int(p)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {p!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"a budget is >= 1 completions, got {v}")
-        out.append(v)
-    return out
+    return _each(text, "budget", int, "an integer", lambda v: v >= 1,
+                 "a budget is >= 1 completions")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
