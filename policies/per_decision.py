@@ -50,6 +50,7 @@ from assemblyzoo.planners.scheduling.spia_decisions import (
     H,
     decision_features,
     outcome_features,
+    outcome_rows,
 )
 from assemblyzoo.policies.learned import export_trees
 from assemblyzoo.policies.origin import PolicyOrigin
@@ -105,9 +106,8 @@ class OutcomeChooser:
         outcomes = distinct_outcomes(auction, self._order[1])
         if len(outcomes) == 1:
             return outcomes[0]
-        actor = auction.next_bidder()
-        feats = decision_features(np.vstack([outcome_features(auction, nxt, actor)
-                                             for nxt, _ in outcomes]))
+        feats = decision_features(outcome_rows(auction, [nxt for nxt, _ in outcomes],
+                                               auction.next_bidder()))
         return outcomes[int(np.argmin(self.predict(feats)))]
 
     def play(self, problem: SpiaProblem) -> tuple[SpiaResult, list[int]]:

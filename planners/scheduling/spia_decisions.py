@@ -12,9 +12,12 @@ the bidder's round both read them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
+from assemblyzoo.planners.scheduling.city_set import CitySet
 from assemblyzoo.planners.scheduling.spia import SpiaAuction
 from assemblyzoo.planners.scheduling.timeline import TASK, TOOL_CHANGE, WAIT
 
@@ -47,12 +50,40 @@ def _robot_work(a: SpiaAuction) -> tuple[NDArray[np.float64], NDArray[np.float64
 def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
                      ) -> NDArray[np.float64]:
     """(len(FEATURES),) the actor's situation before the decision and what ``after`` did."""
+    return outcome_rows(before, [after], actor)[0]
+
+
+def outcome_rows(before: SpiaAuction, afters: Sequence[SpiaAuction], actor: int
+                 ) -> NDArray[np.float64]:
+    """(len(afters), len(FEATURES)): ``outcome_features`` of each outcome of one decision,
+    the situation before it computed once for all of them (issue 23 item 5)."""
     p = before.problem
     c = p.cities
     ms = np.array([r.makespan for r in before.robots])
     others = np.delete(ms, actor)
     reach, excl = _robot_work(before)
-    r0, r1 = before.robots[actor], after.robots[actor]
+    n = max(1, len(c))
+    situation = [
+        float(bool(before.uninitialised)),
+        (ms[actor] - others.mean()) / H if len(others) else 0.0,
+        (ms.max() - ms[actor]) / H,
+        reach[actor] / H, excl[actor] / H, float((excl + ms).max() - ms[actor]) / H,
+        float(c.service_time[before.remaining].sum()) / H, float(before.remaining.sum()) / n,
+    ]
+    others_able = p.ability[np.arange(p.n_robots) != actor]
+    last = _last_tasks(before, actor)
+    return np.array([situation + _what_it_did(before, after, actor, others_able, last)
+                     for after in afters])
+
+
+def _what_it_did(before: SpiaAuction, after: SpiaAuction, actor: int,
+                 others_able: NDArray[np.bool_], last: list[int]) -> list[float]:
+    """The outcome part of ``outcome_features`` (from ``bought`` on); ``others_able``: the
+    other robots' ability rows, ``last``: their last tasks (the same for every outcome)."""
+    p = before.problem
+    c = p.cities
+    r0 = before.robots[actor]
+    r1 = after.robots[actor]
     bought = np.flatnonzero(before.remaining & ~after.remaining)
     task = int(bought[0]) if len(bought) else -1
     ms1 = np.array([r.makespan for r in after.robots])
@@ -60,16 +91,9 @@ def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
     left1 = float(c.service_time[after.remaining].sum())
     layer = after.local_layer(actor, r1.layer) if r1.layer >= 0 else np.empty(0, np.int64)
     overlap = p.overlap
-    n = max(1, len(c))
     same = sum(1 for k, r in enumerate(after.robots) if k != actor and r.layer == r1.layer)
-    others_reach = p.ability[np.arange(p.n_robots) != actor][:, layer].any(axis=0) \
-        if len(layer) else np.zeros(0, bool)
-    return np.array([
-        float(bool(before.uninitialised)),
-        (ms[actor] - others.mean()) / H if len(others) else 0.0,
-        (ms.max() - ms[actor]) / H,
-        reach[actor] / H, excl[actor] / H, float((excl + ms).max() - ms[actor]) / H,
-        float(c.service_time[before.remaining].sum()) / H, float(before.remaining.sum()) / n,
+    others_reach = others_able[:, layer].any(axis=0) if len(layer) else np.zeros(0, bool)
+    return [
         float(task >= 0),
         float(r1.kind.count(WAIT) > r0.kind.count(WAIT)),
         float(r1.jumps > r0.jumps),
@@ -85,22 +109,30 @@ def outcome_features(before: SpiaAuction, after: SpiaAuction, actor: int
         float(ms1.max()) / H, float(ms1.max() - ms1.min()) / H,
         float((ms1 + excl1).max()) / H, (float(ms1.sum()) + left1) / (len(ms1) * H),
         float(same), float(c.service_time[layer][others_reach].sum()) / H,
-        _nearest_other(before, actor, task),
-    ])
+        _nearest(c, last, task),
+    ]
 
 
-def _nearest_other(a: SpiaAuction, actor: int, task: int) -> float:
-    """ft from ``task`` to the nearest other robot's last task (30 ft when none)."""
-    if task < 0:
-        return 0.0
-    c, best = a.problem.cities, 30.0
+def _last_tasks(a: SpiaAuction, actor: int) -> list[int]:
+    """The last task of every other robot that has one (``_nearest``'s targets)."""
+    out = []
     for k, r in enumerate(a.robots):
         if k == actor:
             continue
         last = next((t for kind, t in zip(reversed(r.kind), reversed(r.task), strict=True)
                      if kind == TASK), -1)
         if last >= 0:
-            best = min(best, float(np.hypot(c.x[task] - c.x[last], c.y[task] - c.y[last])))
+            out.append(last)
+    return out
+
+
+def _nearest(c: CitySet, last: list[int], task: int) -> float:
+    """ft from ``task`` to the nearest other robot's last task (30 ft when none)."""
+    if task < 0:
+        return 0.0
+    best = 30.0
+    for t in last:
+        best = min(best, float(np.hypot(c.x[task] - c.x[t], c.y[task] - c.y[t])))
     return best
 
 
@@ -131,7 +163,7 @@ def decision_view(auction: SpiaAuction, outcomes: list[tuple[SpiaAuction, int]],
     the decision's outcomes (>= 0: what sets this outcome apart); and the mask of
     representative ids."""
     actor = auction.next_bidder()
-    rows = np.vstack([outcome_features(auction, nxt, actor) for nxt, _ in outcomes])
+    rows = outcome_rows(auction, [nxt for nxt, _ in outcomes], actor)
     out = rows[:, _OUT]
     rel = out - out.min(axis=0, keepdims=True)
     per = np.zeros((n_heuristics, 1 + 2 * len(_OUT)))
