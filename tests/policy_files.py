@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -42,17 +43,16 @@ def per_decision_file(name: str, profile: str | None = None, bad_child: bool = F
     return setup
 
 
-def env_matches_play(policy: object, path: Path, seed: int = 5) -> None:
-    """Save ``policy`` to ``path``, play the file through ``evaluate --policy``'s policy on
-    ``wing_auction_v0`` (reset with ``seed``) and assert the episode's final efficiency is the
-    one the policy reaches on the same case by itself (``policy.play``)."""
+def env_and_alone(policy: object, path: Path, seed: int = 5) -> tuple[Any, float, float]:
+    """Save ``policy`` to ``path`` and play the file through ``evaluate --policy``'s policy on
+    ``wing_auction_v0`` (reset with ``seed``): the policy as loaded, the episode's final
+    efficiency, and the efficiency the policy reaches on the same case by itself."""
     from assemblyzoo.envs import wing_auction_v0
     from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
     from assemblyzoo.training.env_policies import make_policy
 
     policy.save(path)  # type: ignore[attr-defined]
     act = make_policy(str(path))
-    assert act.envs == ("wing_auction_v0",) and act.is_file
     env = wing_auction_v0.env()
     env.reset(seed=seed)
     case = env.unwrapped.core.case
@@ -65,4 +65,4 @@ def env_matches_play(policy: object, path: Path, seed: int = 5) -> None:
         else:
             env.step(act(env.unwrapped, _obs))
     alone, _ = policy.play(case.problem)  # type: ignore[attr-defined]
-    assert final == pytest.approx(efficiency_eq_5_3(case, alone.makespan, alone.tool_changes))
+    return act, final, efficiency_eq_5_3(case, alone.makespan, alone.tool_changes)

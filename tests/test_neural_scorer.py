@@ -210,7 +210,9 @@ def test_policy_from_dict__dispatches_on_the_learner(real, tmp_path):
 def test_neural_policy_file__drives_wing_auction_v0_as_it_plays_alone(real, tmp_path):
     """``evaluate --policy FILE``'s policy of a neural file on the PettingZoo env gives the
     schedule the policy makes on the same case by itself."""
-    from tests.policy_files import env_matches_play
+    from tests.policy_files import env_and_alone
 
     neural, _ = real
-    env_matches_play(neural, tmp_path / "neural.json")
+    act, final, alone = env_and_alone(neural, tmp_path / "neural.json")
+    assert act.envs == ("wing_auction_v0",) and act.is_file
+    assert final == pytest.approx(alone)

@@ -262,10 +262,12 @@ def test_per_decision_policy_file__drives_wing_auction_v0_as_it_plays_alone(trai
     """``evaluate --policy PATH``'s policy on the PettingZoo env gives the schedule the
     policy makes on the same case by itself."""
     from assemblyzoo.training.env_policies import make_policy
-    from tests.policy_files import env_matches_play
+    from tests.policy_files import env_and_alone
 
     policy, _ = trained
-    env_matches_play(policy, tmp_path / "p.json")
+    act, final, alone = env_and_alone(policy, tmp_path / "p.json")
+    assert act.envs == ("wing_auction_v0",) and act.is_file
+    assert final == pytest.approx(alone)
     with pytest.raises(ValueError, match="does not exist"):
         make_policy(str(tmp_path / "missing.json"))
 
