@@ -9,9 +9,11 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from assemblyzoo.errors import UsageError
+
+T = TypeVar("T")
 
 
 def add_json_option(parser: argparse.ArgumentParser) -> None:
@@ -226,8 +228,7 @@ def open_backend(args: argparse.Namespace, workers: int | None) -> Any:
                               "a local one") from exc
 
 
-def on_backend(args: argparse.Namespace, workers: int | None,
-               fn: Callable[[Any], dict[str, Any]]) -> dict[str, Any]:
+def on_backend(args: argparse.Namespace, workers: int | None, fn: Callable[[Any], T]) -> T:
     """``fn(backend)`` on the backend of ``--backend``/``--address``, closed afterwards."""
     backend = open_backend(args, workers)
     try:

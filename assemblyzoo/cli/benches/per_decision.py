@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from assemblyzoo.cli.common import (
     add_address_option,
     add_json_option,
+    check_output_file,
     finish,
     non_negative_int,
     on_backend,
@@ -19,6 +21,7 @@ from assemblyzoo.cli.common import (
     seed_int,
 )
 from assemblyzoo.columns import CH5_PROFILE_NAMES
+from assemblyzoo.jsonio import write_json_file
 from assemblyzoo.training.experiments import per_decision_bench as lib
 
 
@@ -57,6 +60,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "PPO and held-out cases run on them; the numbers do not change)")
     parser.add_argument("--backend", default="local", choices=["local", "ray"],
                         help="where the labels, trainings and held-out cases run")
+    parser.add_argument("--policy-out", metavar="FILE", default=None,
+                        help="also write the trained policy there (the file of `train "
+                             "per-decision`, for `evaluate --policy` and `bench frontier "
+                             "--policy`)")
     add_address_option(parser)
     add_json_option(parser)
 
@@ -67,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.optimum_cases > args.cases:
         refuse_option("--optimum-cases", f"is {args.optimum_cases}, more than the "
                                          f"{args.cases} held-out cases (--cases)")
+    check_output_file(args.policy_out, "--policy-out", suffixes=(".json",))
     limit = lib.PerDecisionArgs().optimum_limit if args.optimum_limit is None else (
         args.optimum_limit)
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
@@ -74,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
                                  limit, curve=args.curve, rl_steps=args.rl_steps,
                                  rung=args.rung, learner=args.learner,
                                  expert_iterations=args.expert_iterations)
-    result = on_backend(args, args.workers, lambda backend: lib.run_benchmark(
-        params, progress_enabled(args), backend))
-    return finish(args, result, lib.format_table)
+    run_ = on_backend(args, args.workers, lambda backend: lib.run_profiles(
+        [params], backend, progress_enabled(args))[0])
+    if args.policy_out is not None:
+        write_json_file(Path(args.policy_out), run_.policy_doc)
+    return finish(args, run_.result, lib.format_table)
