@@ -208,11 +208,16 @@ def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
         assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
         assert m["vbs"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
         assert m["learned_rl"] is not None and pd_["optimum"]["cases"] == 2
-        assert [c["iteration"] for c in pd_["learning_curve"]] == [1, 2, 3]
+        curve = pd_["learning_curve"]  # 3 DAgger iterations, then the default expert one
+        assert [(c["iteration"], c["kind"]) for c in curve] == [
+            (1, "dagger"), (2, "dagger"), (3, "dagger"), (4, "expert")]
+        for c in curve:  # fortified: an expert is never below the policy it is built on
+            assert c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12
     out = Path(args.out)
     for name in ("per_decision_gantt.png", "per_decision_curve_ch5-1.png",
                  "per_decision_curve_ch5-2.png"):
         assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG"
+    assert "then 1 expert iteration)" in (out / "report.md").read_text()
     assert "## Per-decision selection" in (out / "report.md").read_text()
 
 

@@ -157,7 +157,8 @@ def per_decision_stage(args: MainJobArgs, out: Path, figures: Path) -> dict[str,
     runs = [PerDecisionArgs(
         profile, args.per_decision_cases, args.seed, args.per_decision_train_cases, curve=True,
         optimum_cases=min(args.per_decision_optimum_cases, args.per_decision_cases),
-        optimum_limit=args.per_decision_optimum_limit, rl_steps=args.per_decision_rl_steps)
+        optimum_limit=args.per_decision_optimum_limit, rl_steps=args.per_decision_rl_steps,
+        expert_iterations=args.per_decision_expert_iterations)
         for profile in order]
     backend = _backend(args)
     try:

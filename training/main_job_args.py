@@ -47,6 +47,9 @@ class MainJobArgs:
     """training cases of the per-decision stage (DAgger, PPO), per profile"""
     per_decision_rl_steps: int = 2048
     """MaskablePPO timesteps of the per-decision stage, per profile"""
+    per_decision_expert_iterations: int = 1
+    """expert iterations after DAgger's in the per-decision stage
+    (docs/wing-cell.md#expert-iteration)"""
     per_decision_optimum_cases: int = 3
     """held-out cases of the per-decision stage also solved by CP-SAT, per profile"""
     per_decision_optimum_limit: float = 5.0
@@ -64,7 +67,8 @@ class MainJobArgs:
         """What the results depend on (a resumed run must match it)."""
         return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in (
             "profile", "cases", "seed", "cell", "folds", "per_decision_cases",
-            "per_decision_train_cases", "per_decision_rl_steps", "per_decision_optimum_cases",
+            "per_decision_train_cases", "per_decision_rl_steps", "per_decision_expert_iterations",
+            "per_decision_optimum_cases",
             "per_decision_optimum_limit", "frontier_cases", "frontier_train_cases",
             "frontier_limits")}
 
@@ -78,7 +82,8 @@ class MainJobArgs:
 PRESETS: dict[str, dict[str, Any]] = {
     "quick": {},
     "paper": {"cases": 1000, "per_decision_cases": 200, "per_decision_train_cases": 200,
-              "per_decision_rl_steps": 40_000, "per_decision_optimum_cases": 20,
+              "per_decision_rl_steps": 40_000, "per_decision_expert_iterations": 3,
+              "per_decision_optimum_cases": 20,
               "per_decision_optimum_limit": 30.0, "frontier_cases": 40,
               "frontier_train_cases": 200, "frontier_limits": (1.0, 10.0)},
 }

@@ -42,6 +42,8 @@ SIZE_OPTIONS: tuple[tuple[str, str, Any, str], ...] = (
      "training cases of the per-decision stage"),
     ("--rl-steps", "per_decision_rl_steps", non_negative_int,
      "MaskablePPO timesteps per profile, 0: none"),
+    ("--expert-iterations", "per_decision_expert_iterations", non_negative_int,
+     "expert iterations after DAgger's in the per-decision stage"),
     ("--optimum-cases", "per_decision_optimum_cases", non_negative_int,
      "per-decision held-out cases also solved by CP-SAT"),
     ("--optimum-limit", "per_decision_optimum_limit", positive_float,

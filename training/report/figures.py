@@ -217,19 +217,29 @@ def render_cell(path: Path, cell: WingCell | None = None, width: int = 800, heig
 
 def learning_curve(curve: Sequence[dict[str, float]], methods: dict[str, Any],
                    path: Path) -> Path:
-    """Held-out mean efficiency of the DAgger policy after each iteration, with the SBS, VBS
-    and rollout levels as horizontal lines."""
+    """Held-out mean efficiency of the learned policy after each iteration (DAgger's, then
+    expert iteration's) and, after an expert iteration, of its expert (the fortified rollout
+    over it, docs/wing-cell.md#expert-iteration), with the SBS, VBS and rollout levels as
+    horizontal lines."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 3.2), dpi=110)
     if curve:
         ax.plot([c["iteration"] for c in curve], [100 * c["efficiency_mean"] for c in curve],
-                "o-", label="learned (DAgger)")
+                "o-", label="learned")
+        experts = [c for c in curve if c.get("expert_efficiency_mean") is not None]
+        if experts:
+            ax.plot([c["iteration"] for c in experts],
+                    [100 * c["expert_efficiency_mean"] for c in experts], "s:",
+                    color="#ff7f0e", label="its expert")
+        first_expert = next((c["iteration"] for c in curve if c.get("kind") == "expert"), None)
+        if first_expert is not None:
+            ax.axvline(first_expert - 0.5, color="#bbbbbb", lw=0.8)
     for key, colour in (("sbs", "#7f7f7f"), ("vbs", "#2ca02c"), ("rollout", "#d62728"),
                         ("learned_rl", "#9467bd"), ("optimum", "#000000")):
         m = methods.get(key)
         if m:
             ax.axhline(100 * m["efficiency_mean"], color=colour, ls="--", label=key)
-    ax.set_xlabel("DAgger iteration")
+    ax.set_xlabel("iteration (DAgger, then expert iteration)")
     ax.set_ylabel("held-out mean efficiency (%)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

@@ -206,9 +206,18 @@ def per_decision(result: dict[str, Any]) -> Section | None:
                 f"({c['optimum_limit']:.0f} s each); means and closed gaps over those cases "
                 f"only."))
         rl = tr.get("rl") or {}
-        text = (f"{profile}: the DAgger policy (extra-trees on outcome features, "
-                f"{c['dagger_iterations']} iterations on one-step rollout values) trained in "
+        ei = c.get("expert_iterations", 0)
+        text = (f"{profile}: the learned policy ({c.get('learner', 'extra-trees')} on outcome "
+                f"features, {c['dagger_iterations']} DAgger iterations on one-step rollout "
+                f"values, then {ei} expert iteration{'' if ei == 1 else 's'}) trained in "
                 f"{tr['seconds']:.1f} s on {tr['rows']} rows")
+        curve = pd_.get("learning_curve") or []
+        experts = [p for p in curve if p.get("expert_efficiency_mean") is not None]
+        if experts:
+            text += ("; held-out efficiency per iteration, the policy (its expert): " + ", ".join(
+                f"{p['iteration']} {100 * p['efficiency_mean']:.1f}"
+                + (f" ({100 * p['expert_efficiency_mean']:.1f})"
+                   if p.get("expert_efficiency_mean") is not None else "") for p in curve))
         if rl:
             text += (f"; MaskablePPO ({rl['steps']} steps, warm-started by cloning it on "
                      f"{rl.get('bc_samples', 0)} decisions) in {rl['seconds']:.1f} s")
@@ -218,7 +227,8 @@ def per_decision(result: dict[str, Any]) -> Section | None:
                      "gap to that bound: " + ", ".join(
                          f"{k} {100 * v:.1f} %" for k, v in opt["method_gap_mean"].items()))
         parts += [text + ".", Figure(f"figures/per_decision_curve_{profile}.png",
-                                     f"{profile}: held-out efficiency per DAgger iteration.")]
+                                     f"{profile}: held-out efficiency per iteration, and of each "
+                                     "expert iteration's expert.")]
     parts.append(Figure("figures/per_decision_gantt.png",
                         f"The first held-out {stage['gantt_profile']} case under SBS, VBS, "
                         "rollout, the learned policies and the CP-SAT schedule."))
@@ -299,6 +309,7 @@ def reproduce(result: dict[str, Any]) -> Section:
     sizes = (("per_decision_cases", "--per-decision-cases"),
              ("per_decision_train_cases", "--per-decision-train-cases"),
              ("per_decision_rl_steps", "--rl-steps"),
+             ("per_decision_expert_iterations", "--expert-iterations"),
              ("per_decision_optimum_cases", "--optimum-cases"),
              ("per_decision_optimum_limit", "--optimum-limit"))
     cmd += "".join(f" {opt} {c[key]:g}" for key, opt in sizes if key in c)
