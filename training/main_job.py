@@ -183,7 +183,8 @@ def per_decision_stage(args: MainJobArgs, out: Path, figures: Path) -> dict[str,
     panels = []
     for key, label in (("sbs", f"SBS (id {first['sbs_heuristic']})"),
                        ("vbs", f"VBS (id {example['vbs_heuristic']})"), ("rollout", "rollout"),
-                       ("learned_il", "learned (DAgger)"), ("learned_rl", "learned (PPO)"),
+                       ("learned_il", "learned (DAgger, expert it.)"),
+                       ("learned_rl", "learned (PPO)"),
                        ("optimum", "CP-SAT")):
         r = example.get(key)
         if r is None:

@@ -46,7 +46,7 @@ def headline(result: dict[str, Any]) -> dict[str, Any]:
 #: the per-decision methods of the headline, in the order they are printed
 HEADLINE_METHODS: dict[str, str] = {
     "baseline": "baseline", "sbs": "SBS", "vbs": "VBS", "rollout": "rollout",
-    "learned_il": "DAgger", "learned_rl": "PPO", "optimum": "CP-SAT"}
+    "learned_il": "learned", "learned_rl": "PPO", "optimum": "CP-SAT"}
 
 
 def per_decision_headline(stage: dict[str, Any] | None) -> dict[str, Any] | None:
