@@ -37,8 +37,15 @@ from typing import Any
 
 import numpy as np
 
-from assemblyzoo.policies.single_best import SingleBest
 from assemblyzoo.progress import progress_bar
+from assemblyzoo.training.experiments.per_decision_table import (
+    METHODS,
+    SUBSET_METHODS,
+    _on_cases,
+    _optimum_summary,
+)
+from assemblyzoo.training.experiments.per_decision_table import Z95 as Z95
+from assemblyzoo.training.experiments.per_decision_table import format_table as format_table
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,18 +104,6 @@ def _efficiency(case: Any, result: Any) -> float:
     from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
 
     return efficiency_eq_5_3(case, result.makespan, result.tool_changes)
-
-
-#: 95 % normal quantile of the intervals (the report's and the summary's)
-Z95 = 1.959964
-
-
-def _summary(eff: list[float], ms: list[float]) -> dict[str, float | None]:
-    n = len(eff)
-    std = float(np.std(eff))
-    return {"efficiency_mean": float(np.mean(eff)), "efficiency_std": std,
-            "efficiency_ci95": Z95 * float(np.std(eff, ddof=1)) / n ** 0.5 if n > 1 else None,
-            "ms_per_case_median": float(np.median(ms)) if ms else None}
 
 
 def _held_case(args: PerDecisionArgs, c: int) -> Any:
@@ -329,25 +324,6 @@ def run_benchmark(args: PerDecisionArgs, progress: bool = False, backend: Any = 
     return run_profiles([args], backend, progress)[0].result
 
 
-METHODS: tuple[str, ...] = ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl",
-                            "learned_rl_warm_start", "optimum")
-#: the methods run on a subset of the held-out cases only (reported on that subset)
-SUBSET_METHODS: tuple[str, ...] = ("optimum",)
-
-
-def _on_cases(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, Any]:
-    """Every method of ``methods`` that ran on all of ``rows``: its summary over those cases
-    and its closed gap (method - SBS) / (VBS - SBS) on them (one set of cases, issue 26)."""
-    summaries = {k: _summary([r["eff"][k] for r in rows],
-                             [r["ms"][k] for r in rows if k in r["ms"]])
-                 for k in methods if rows and all(k in r["eff"] for r in rows)}
-    mean = {k: float(v["efficiency_mean"] or 0.0) for k, v in summaries.items()}
-    spread = mean["vbs"] - mean["sbs"]
-    return {"methods": summaries,
-            "closed_gap_vs_vbs": {k: (v - mean["sbs"]) / spread if spread > 0 else None
-                                  for k, v in mean.items()}}
-
-
 def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
             ) -> dict[str, Any]:
     everywhere = [k for k in METHODS if k not in SUBSET_METHODS]
@@ -391,64 +367,3 @@ def _optimum(case: Any, limit: float, results: dict[str, Any], vbs: float
     return {"efficiency": efficiency_eq_5_3(case, opt.makespan, opt.tool_changes),
             "proven": bool(opt.proven), "ms": dt, "gaps": gaps, "vbs": vbs,
             "result": opt}
-
-
-def _optimum_summary(oracle: list[dict[str, Any]], same: list[dict[str, Any]]
-                     ) -> dict[str, Any]:
-    """The optimum's cases (``same``: their rows): proven share, gaps to its bound, and every
-    method on those same cases: ``methods`` (summaries), ``closed_gap_vs_vbs`` and
-    ``method_efficiency_mean`` (the optimum's own row is a mean over them only, so it is
-    compared with these, never with the means over every case)."""
-    keys = oracle[0]["gaps"].keys()
-    return {"cases": len(oracle), "case_indices": [int(r["case"]) for r in same],
-            **_on_cases(same, METHODS),
-            "proven_fraction": float(np.mean([r["proven"] for r in oracle])),
-            "gap_mean": float(np.mean([r["gaps"]["optimum"] for r in oracle])),
-            "method_gap_mean": {k: float(np.mean([r["gaps"][k] for r in oracle])) for k in keys},
-            "method_efficiency_mean": {k: float(np.mean([r["eff"][k] for r in same]))
-                                       for k in same[0]["eff"]}}
-
-
-def _rows(methods: dict[str, Any], gaps: dict[str, Any]) -> list[str]:
-    """One table line per method: mean and std %, median ms per case, closed gap."""
-    lines = [f"{'method':<22}{'eff. mean %':>12}{'std':>7}{'ms/case':>10}{'closed gap':>12}"]
-    for k, m in methods.items():
-        if m is None:
-            lines.append(f"{k:<22}{'(not trained)':>12}")
-            continue
-        gap = gaps.get(k)
-        lines.append(f"{k:<22}{100 * m['efficiency_mean']:>12.1f}{100 * m['efficiency_std']:>7.1f}"
-                     + (f"{m['ms_per_case_median']:>10.1f}" if m["ms_per_case_median"]
-                        is not None else f"{'–':>10}")
-                     + (f"{100 * gap:>11.0f}%" if gap is not None else ""))
-    return lines
-
-
-def format_table(result: dict[str, Any]) -> str:
-    """The bench's tables: every method on every held-out case, then, with the optimum, every
-    method on the optimum's cases (each table's means and gaps over its own cases)."""
-    c = result["config"]
-    sbs = result.get("sbs")
-    why = (f"; {SingleBest.from_dict(sbs).describe()}" if sbs
-           else f"; SBS = id {result['sbs_heuristic']}")
-    lines = [f"Per-decision selection, {c['profile']}: {c['cases']} held-out cases (seed "
-             f"{c['seed']}), trained on {c['train_cases']}{why}",
-             f"on all {c['cases']} held-out cases:",
-             *_rows(result["methods"], result["closed_gap_vs_vbs"])]
-    tr = result["training"]
-    lines.append(f"training: {tr['seconds']:.1f} s, {tr['rows']} rows "
-                 f"{tr['rows_per_iteration']}")
-    for p in result["learning_curve"]:
-        expert = p.get("expert_efficiency_mean")
-        lines.append(f"  iteration {p['iteration']} ({p.get('kind', 'dagger')}, {p['rows']} rows):"
-                     f" policy {100 * p['efficiency_mean']:.2f} %"
-                     + ("" if expert is None else f", its expert {100 * expert:.2f} %"))
-    o = result["optimum"]
-    if o:
-        lines += [f"on the {o['cases']} optimum cases (held-out cases 0..{o['cases'] - 1}; "
-                  f"means and closed gaps over those cases only):",
-                  *_rows(o["methods"], o["closed_gap_vs_vbs"]),
-                  f"optimum: proven {100 * o['proven_fraction']:.0f} %, its gap to the bound "
-                  f"{100 * o['gap_mean']:.2f} %; methods' gaps: "
-                  + ", ".join(f"{k} {100 * v:.1f} %" for k, v in o["method_gap_mean"].items())]
-    return "\n".join(lines)
