@@ -242,14 +242,15 @@ def test_bench_per_decision__json_keys_and_no_method_above_the_vbs_of_fixed_heur
 
     out, saved = tmp_path / "pd.json", tmp_path / "policy.json"
     assert main(["bench", "per-decision", "--cases", "8", "--train-cases", "4",
-                 "--dagger-iterations", "1", "--rl-steps", "256", "--json", str(out),
-                 "--policy-out", str(saved), "--quiet"]) == 0
+                 "--first-train-case", "9", "--dagger-iterations", "1", "--rl-steps", "256",
+                 "--json", str(out), "--policy-out", str(saved), "--quiet"]) == 0
     r = json.loads(out.read_text())
     from assemblyzoo.policies.per_decision_files import load_per_decision_policy
 
     policy = load_per_decision_policy(saved)  # the policy the bench scored, with its origin
     assert policy.origin is not None and policy.origin.rung == "S"
-    assert policy.origin.n_cases == 4 and policy.origin.first_case == 8
+    assert policy.origin.n_cases == 4 and policy.origin.first_case == 9
+    assert r["training"]["first_case"] == 9
     for k in ("baseline", "sbs", "vbs", "rollout", "learned_il", "learned_rl"):
         assert set(r["methods"][k]) == {"efficiency_mean", "efficiency_std", "efficiency_ci95",
                                         "ms_per_case_median"}

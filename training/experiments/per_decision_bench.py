@@ -2,7 +2,8 @@
 oracle of fixed heuristics (issue 14), on held-out leftover cases of seed B Ch. 5.
 
 Cases ``0 .. cases-1`` of ``case_seed(seed, ·)`` are held out; the training cases are the
-next ``train_cases`` indices, so no held-out seed is ever trained on. On the training cases
+next ``train_cases`` indices (or from ``first_train_case`` on), so no held-out seed is ever
+trained on. On the training cases
 the SBS (best mean of the 32 fixed heuristics) is found and the learned per-decision policy
 (``policies/per_decision.py``) is trained by DAgger on one-step rollout values with the SBS as
 base. On every held-out case: the Table 5.4 baseline, the SBS, the VBS (per-case best of the
@@ -74,11 +75,21 @@ class PerDecisionArgs:
     expert_iterations: int = 0
     """expert iterations after DAgger's (``train per-decision --expert-iterations``); with
     ``curve``, each iteration's expert (the fortified rollout over it) is scored too"""
+    first_train_case: int | None = None
+    """index of the first training case (None: ``cases``, right after the held-out ones);
+    a later start keeps more cases of the rung held out for ``bench frontier --policy``"""
+
+    def train_start(self) -> int:
+        """The first training case's index (never inside the held-out 0..cases-1)."""
+        return self.cases if self.first_train_case is None else self.first_train_case
 
     def __post_init__(self) -> None:
         for name in ("cases", "train_cases", "chunk"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.train_start() < self.cases:
+            raise ValueError(f"first_train_case {self.first_train_case} is inside the held-out "
+                             f"cases 0..{self.cases - 1}")
 
 
 @dataclass(slots=True)
@@ -156,7 +167,7 @@ def _rl_task(task: tuple[PerDecisionArgs, int, dict[str, Any]]) -> dict[str, Any
 
     args, sbs, doc = task
     torch.set_num_threads(1)
-    seeds = [case_seed(args.seed, args.cases + c) for c in range(args.train_cases)]
+    seeds = [case_seed(args.seed, args.train_start() + c) for c in range(args.train_cases)]
     model, cloned, summary = train_rl(
         PerDecisionRLArgs(profile=args.profile, steps=args.rl_steps, seed=args.seed),
         seeds, policy_from_dict(doc), [rung_case(args.rung, args.profile, s)
@@ -260,7 +271,7 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
         curve_s[0] += time.perf_counter() - t
 
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.train_cases,
-                               first_case=args.cases, seed=args.seed,
+                               first_case=args.train_start(), seed=args.seed,
                                iterations=args.dagger_iterations, chunk=args.chunk,
                                rung=args.rung, learner=args.learner,
                                expert_iterations=args.expert_iterations)
@@ -366,7 +377,7 @@ def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
         "optimum": _optimum_summary(oracle, same) if oracle else None,
         "training": {"seconds": trained.summary["seconds"], "rows": trained.summary["rows"],
                      "rows_per_iteration": trained.summary["rows_per_iteration"],
-                     "cases": args.train_cases, "first_case": args.cases, "rl": rl},
+                     "cases": args.train_cases, "first_case": args.train_start(), "rl": rl},
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
         "learning_curve": trained.curve,
         "efficiency_per_case": {k: [float(x) for x in v] for k, v in eff.items() if v},

@@ -36,6 +36,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "docs/wing-cell.md#size-ladder)")
     parser.add_argument("--train-cases", type=positive_int, default=d.train_cases,
                         help="training cases, disjoint from the held-out")
+    parser.add_argument("--first-train-case", type=non_negative_int, default=None,
+                        help="index of the first training case (default: --cases, right "
+                             "after the held-out 0..N-1); a later start keeps more of the "
+                             "rung's cases unseen for `bench frontier --policy`")
     parser.add_argument("--dagger-iterations", type=positive_int, default=d.dagger_iterations,
                         help="DAgger iterations (the first rolls in with the expert)")
     parser.add_argument("--expert-iterations", type=non_negative_int,
@@ -75,13 +79,17 @@ def run(args: argparse.Namespace) -> int:
         refuse_option("--optimum-cases", f"is {args.optimum_cases}, more than the "
                                          f"{args.cases} held-out cases (--cases)")
     check_output_file(args.policy_out, "--policy-out", suffixes=(".json",))
+    if args.first_train_case is not None and args.first_train_case < args.cases:
+        refuse_option("--first-train-case", f"is {args.first_train_case}, inside the held-out "
+                                            f"cases 0..{args.cases - 1} (--cases)")
     limit = lib.PerDecisionArgs().optimum_limit if args.optimum_limit is None else (
         args.optimum_limit)
     params = lib.PerDecisionArgs(args.profile, args.cases, args.seed, args.train_cases,
                                  args.dagger_iterations, args.optimum_cases,
                                  limit, curve=args.curve, rl_steps=args.rl_steps,
                                  rung=args.rung, learner=args.learner,
-                                 expert_iterations=args.expert_iterations)
+                                 expert_iterations=args.expert_iterations,
+                                 first_train_case=args.first_train_case)
     run_ = on_backend(args, args.workers, lambda backend: lib.run_profiles(
         [params], backend, progress_enabled(args))[0])
     if args.policy_out is not None:
