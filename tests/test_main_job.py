@@ -211,7 +211,10 @@ def test_main_job__per_decision_section_with_curve_and_gantt(job) -> None:
         curve = pd_["learning_curve"]  # 3 DAgger iterations, then the default expert one
         assert [(c["iteration"], c["kind"]) for c in curve] == [
             (1, "dagger"), (2, "dagger"), (3, "dagger"), (4, "expert")]
-        for c in curve:  # fortified: an expert is never below the policy it is built on
+        # the experts of the last DAgger policy and of the expert iteration's (fortified:
+        # never below the policy each is built on); earlier iterates are scored alone
+        assert ["expert_efficiency_mean" in c for c in curve] == [False, False, True, True]
+        for c in curve[2:]:
             assert c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12
     out = Path(args.out)
     for name in ("per_decision_gantt.png", "per_decision_curve_ch5-1.png",

@@ -301,10 +301,12 @@ def test_bench_per_decision__expert_iteration_curve_scores_apprentice_and_expert
     same held-out cases."""
     from assemblyzoo.training.experiments.per_decision_bench import PerDecisionArgs, run_benchmark
 
-    args = {**SMALL, "optimum_cases": 0, "train_cases": 2}
+    args = {**SMALL, "optimum_cases": 0, "train_cases": 2, "dagger_iterations": 2}
     r = run_benchmark(PerDecisionArgs(**args, curve=True, expert_iterations=1))
     curve = r["learning_curve"]
-    assert [c["kind"] for c in curve] == ["dagger", "expert"]
-    assert all(c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12 for c in curve)
+    assert [c["kind"] for c in curve] == ["dagger", "dagger", "expert"]
+    # experts from the last DAgger policy on (the first expert iteration's labeller)
+    assert ["expert_efficiency_mean" in c for c in curve] == [False, True, True]
+    assert all(c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12 for c in curve[1:])
     assert curve[-1]["efficiency_mean"] == pytest.approx(
         r["methods"]["learned_il"]["efficiency_mean"])

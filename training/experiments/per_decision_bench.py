@@ -124,19 +124,19 @@ def _held_case(args: PerDecisionArgs, c: int) -> Any:
     return rung_case(args.rung, args.profile, case_seed(args.seed, c))
 
 
-def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int]
+def _curve_chunk(task: tuple[PerDecisionArgs, dict[str, Any], int, int, bool]
                  ) -> list[tuple[float, float | None]]:
     """Held-out efficiencies of cases LO..HI-1 under an iterate (the learning curve) and,
-    with expert iterations, under its expert (the fortified rollout over it; else None)."""
+    when ``with_expert``, under its expert (the fortified rollout over it; else None)."""
     from assemblyzoo.policies.expert_iteration import fortified_rollout
     from assemblyzoo.policies.per_decision_files import policy_from_dict
 
-    args, doc, lo, hi = task
+    args, doc, lo, hi, with_expert = task
     policy = policy_from_dict(doc)
     out: list[tuple[float, float | None]] = []
     for case in (_held_case(args, c) for c in range(lo, hi)):
         expert = (_efficiency(case, fortified_rollout(case.problem, policy)[0])
-                  if args.expert_iterations else None)
+                  if with_expert else None)
         out.append((_efficiency(case, policy.play(case.problem)[0]), expert))
     return out
 
@@ -253,15 +253,18 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
             return
         t = time.perf_counter()
         doc = policy.to_dict()
-        tasks = [(args, doc, lo, hi) for lo, hi in _chunks(args.cases, args.chunk)]
+        # the experts of the last DAgger policy (the first expert iteration's labeller) and
+        # of every expert iteration's policy; earlier DAgger iterates' would only cost time
+        with_expert = bool(args.expert_iterations) and it >= args.dagger_iterations - 1
+        tasks = [(args, doc, lo, hi, with_expert) for lo, hi in _chunks(args.cases, args.chunk)]
         done = dict(backend.imap_unordered(_curve_chunk, tasks))
         e = [v for i in range(len(tasks)) for v in done[i]]
         point: dict[str, Any] = {
             "iteration": it + 1, "rows": n_rows,
             "kind": "expert" if it >= args.dagger_iterations else "dagger",
             "efficiency_mean": float(np.mean([a for a, _ in e]))}
-        if args.expert_iterations:
-            point["expert_efficiency_mean"] = float(np.mean([b for _, b in e]))
+        if with_expert:
+            point["expert_efficiency_mean"] = float(np.mean([b for _, b in e if b is not None]))
         curve.append(point)
         curve_s[0] += time.perf_counter() - t
 
