@@ -77,11 +77,18 @@ def test_wing_auction__masked_ids_play_their_representative_and_raise_when_asked
     assert r == pytest.approx(efficiency_eq_5_3(case, res.makespan, res.tool_changes))
 
 
-def test_maskable_ppo__warm_started_model_saves_and_evaluates_through_the_cli(tmp_path):
+def test_maskable_ppo__warm_started_model_saves_and_evaluates_through_the_cli(tmp_path,
+                                                                             monkeypatch):
     """A tiny warm-started MaskablePPO: its zip drives wing_auction_v0 through
-    ``evaluate --policy PATH.zip`` exactly as ``play`` drives the same case."""
+    ``evaluate --policy PATH.zip`` exactly as ``play`` drives the same case; training leaves
+    no SB3 log folder in the temporary directory."""
     pytest.importorskip("sb3_contrib")
     import json
+    import tempfile
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
 
     from assemblyzoo.cli import main
     from assemblyzoo.envs import wing_auction_v0
@@ -95,6 +102,7 @@ def test_maskable_ppo__warm_started_model_saves_and_evaluates_through_the_cli(tm
     model, cloned, summary = train(PerDecisionRLArgs(steps=256, n_steps=64, bc_epochs=3),
                                    seeds, il, cases)
     assert summary["bc_samples"] > 0 and summary["bc_loss_last"] < summary["bc_loss_first"]
+    assert not [p.name for p in scratch.iterdir() if p.name.startswith("SB3-")]
     path = tmp_path / "ppo.zip"
     model.save(path)
     out = tmp_path / "eval.json"

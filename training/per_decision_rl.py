@@ -132,6 +132,7 @@ def train(args: PerDecisionRLArgs, case_seeds: Sequence[int], warm_start: Any = 
 
     from assemblyzoo.envs import wing_auction_v0
     from assemblyzoo.training.pz_vec import PettingZooVecEnv
+    from assemblyzoo.training.sb3_files import silent_logger
 
     if args.steps < 0 or args.bc_epochs < 0:
         raise ValueError("steps and bc_epochs must be >= 0")
@@ -162,7 +163,7 @@ def train(args: PerDecisionRLArgs, case_seeds: Sequence[int], warm_start: Any = 
         cloned.policy.load_state_dict(model.policy.state_dict())
     summary["bc_seconds"] = time.perf_counter() - t0
     if args.steps > 0:
-        model.learn(total_timesteps=args.steps)
+        silent_logger(model).learn(total_timesteps=args.steps)
     summary["seconds"] = time.perf_counter() - t0
     env.close()
     return model, cloned, summary

@@ -110,7 +110,7 @@ def _origin(args: RLArgs, env: Any) -> Any:
 def train(args: RLArgs) -> dict[str, Any]:
     """Train, save and evaluate; returns the evaluation written to evaluation.json. The
     model zip carries its origin (``training/sb3_files.write_origin``)."""
-    from assemblyzoo.training.sb3_files import write_origin
+    from assemblyzoo.training.sb3_files import silent_logger, write_origin
 
     if args.algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {args.algo!r}")
@@ -145,7 +145,7 @@ def train(args: RLArgs) -> dict[str, Any]:
         else:
             model = PPO("MlpPolicy", env, n_steps=n, batch_size=batch, **kw)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=args.steps)
+    silent_logger(model).learn(total_timesteps=args.steps)
     train_s = time.perf_counter() - t0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

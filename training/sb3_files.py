@@ -26,6 +26,16 @@ VERSION = 1
 SB3_ENTRIES = ("data", "policy.pth")
 
 
+def silent_logger(model: Any) -> Any:
+    """``model`` with a logger that writes nowhere: without one, each ``learn`` call makes an
+    empty ``SB3-<date>`` folder in the temporary directory (SB3's ``configure_logger`` at
+    ``verbose=0``), which our trainings never read."""
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
 def write_origin(path: str | Path, env: str, origin: PolicyOrigin | None) -> None:
     """Add the ``assemblyzoo.json`` entry to the model zip ``path`` (written by ``save``)."""
     from assemblyzoo.provenance import provenance
