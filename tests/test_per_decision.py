@@ -310,3 +310,23 @@ def test_bench_per_decision__expert_iteration_curve_scores_apprentice_and_expert
     assert all(c["expert_efficiency_mean"] >= c["efficiency_mean"] - 1e-12 for c in curve[1:])
     assert curve[-1]["efficiency_mean"] == pytest.approx(
         r["methods"]["learned_il"]["efficiency_mean"])
+
+
+@pytest.mark.slow
+def test_bench_per_decision__runs_on_a_larger_rung_with_its_own_baseline_plan(tmp_path):
+    """On rung M every held-out method runs, the Table 5.4 baseline on the rung's own nominal
+    plan (the mock wing's plan would not fit the generated cell), and the saved policy says
+    it was trained there."""
+    from assemblyzoo.cli import main
+    from assemblyzoo.policies.per_decision_files import load_per_decision_policy
+
+    out, saved = tmp_path / "m.json", tmp_path / "m-policy.json"
+    assert main(["bench", "per-decision", "--rung", "M", "--cases", "1", "--train-cases", "2",
+                 "--dagger-iterations", "1", "--rl-steps", "0", "--json", str(out),
+                 "--policy-out", str(saved), "--quiet"]) == 0
+    r = json.loads(out.read_text())
+    assert r["config"]["rung"] == "M" and r["cases"] == 1
+    m = r["methods"]
+    assert 0 < m["baseline"]["efficiency_mean"] <= m["vbs"]["efficiency_mean"]
+    assert m["rollout"]["efficiency_mean"] >= m["sbs"]["efficiency_mean"] - 1e-12
+    assert load_per_decision_policy(saved).origin.rung == "M"

@@ -186,7 +186,7 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
     report's Gantt chart (``example``)."""
     from assemblyzoo.planners.scheduling.spia import spia
     from assemblyzoo.policies.per_decision_files import policy_from_dict
-    from assemblyzoo.training.leftover_methods import Method, MethodContext, run_methods
+    from assemblyzoo.training.leftover_methods import Method, method_context, run_methods
 
     args, sbs, doc, rl, lo, hi = task
     learned: dict[str, Any] = {"learned_il": policy_from_dict(doc)}
@@ -201,7 +201,7 @@ def _held_out_chunk(task: tuple[PerDecisionArgs, int, dict[str, Any], dict[str, 
         methods.append(Method("learned_rl", "sb3"))
     if cloned is not None:
         learned["learned_rl_warm_start"] = cloned
-    context = MethodContext(sbs, None, learned)
+    context = method_context(args.rung, sbs, learned)  # the rung's plan for the baseline
     rows = []
     for c in range(lo, hi):
         case = _held_case(args, c)
