@@ -200,3 +200,29 @@ def test_train_per_decision__neural_learner_writes_a_neural_file_that_plays(tmp_
     assert back.play(case.problem)[1] == policy.play(case.problem)[1]
     with pytest.raises(ValueError, match="learner"):
         PerDecisionTrainArgs(learner="forest")
+
+
+def test_train_per_decision__validation_keeps_the_best_iterate_and_resumes_parts(tmp_path):
+    """With validation cases every iterate plays the cases after the training ones; the
+    policy returned is the best of them (the earliest on a tie) and scores that best there;
+    the parts do not depend on the validation cases, so a run without them resumes them."""
+    from dataclasses import replace
+
+    from assemblyzoo.training.per_decision_train import validation_chunk
+
+    args = replace(ARGS, iterations=3, validation_cases=3)
+    out = tmp_path / "parts"
+    policy, summary = train_per_decision(args, out_dir=out)
+    v = summary["validation"]
+    scores = v["efficiency_per_iteration"]
+    assert v["cases"] == 3 and v["first_case"] == ARGS.first_case + ARGS.cases
+    assert len(scores) == 3 and v["chosen_iteration"] == 1 + int(np.argmax(scores))
+    task = (args.profile, args.seed, v["first_case"], v["first_case"] + 3, args.rung)
+    assert float(np.mean(validation_chunk(task, policy.to_dict()))) == pytest.approx(
+        max(scores))
+    last, again = train_per_decision(replace(args, validation_cases=0), out_dir=out,
+                                     resume=True)
+    assert again["resumed_parts"] > 0 and again["validation"] is None
+    if v["chosen_iteration"] == 3:
+        assert _model(last) == _model(policy)
+    assert policy.origin is not None and policy.origin.n_cases == ARGS.cases

@@ -87,6 +87,10 @@ class PerDecisionTrainArgs:
     expert_iterations: int = 0
     """expert iterations after the DAgger ones: the expert is the fortified rollout over the
     current policy (``policies/expert_iteration``), not over the SBS"""
+    validation_cases: int = 0
+    """cases right after the training ones on which every iterate plays; the best of them is
+    the policy returned (DAgger's rule, Ross et al. 2011: the best iterate on validation).
+    0: the last iterate"""
 
     def __post_init__(self) -> None:
         if self.learner not in LEARNERS:
@@ -97,14 +101,18 @@ class PerDecisionTrainArgs:
             raise ValueError(f"profile must be one of {PROFILES}, got {self.profile!r}")
         if parse_rung(self.rung).name != self.rung:
             raise ValueError(f"rung {self.rung!r}: give it as {parse_rung(self.rung).name!r}")
-        for name, low in (("cases", 1), ("iterations", 1), ("chunk", 1), ("first_case", 0)):
+        for name, low in (("cases", 1), ("iterations", 1), ("chunk", 1), ("first_case", 0),
+                          ("validation_cases", 0)):
             if getattr(self, name) < low:
                 raise ValueError(f"{name} must be >= {low}, got {getattr(self, name)}")
 
     def identity(self) -> dict[str, Any]:
-        """The manifest: every parameter, the parts format and the package version."""
+        """The manifest: every parameter, the parts format and the package version. The
+        validation cases are not in it: no part depends on them, so a run resumes with
+        another count (and a manifest from before the option still matches)."""
+        own = {k: v for k, v in asdict(self).items() if k != "validation_cases"}
         return {"format": FORMAT, "format_version": FORMAT_VERSION,
-                "package_version": __version__, **asdict(self)}
+                "package_version": __version__, **own}
 
 
 def heuristic_efficiencies(task: tuple[str, int, int, int, str]) -> Parts:
@@ -127,6 +135,22 @@ def expert_label_chunk(task: tuple[str, int, int, int, str, int],
     outcome valued by its completion by that policy or by the SBS heuristic, whichever is
     better (``expert_iteration.policy_process``, the fortified expert's values)."""
     return _labels(task, policy_doc, expert=True)
+
+
+def validation_chunk(task: tuple[str, int, int, int, str], policy_doc: dict[str, Any]
+                     ) -> NDArray[np.float64]:
+    """Eq. 5.3 efficiency of ``policy_doc``'s policy playing cases LO..HI-1 of (profile,
+    seed, LO, HI, rung) alone (the validation score of an iterate)."""
+    from assemblyzoo.envs.wing.spia_case import efficiency_eq_5_3
+
+    profile, seed, lo, hi, rung = task
+    policy = policy_from_dict(policy_doc)
+    out = []
+    for c in range(lo, hi):
+        case = rung_case(rung, profile, case_seed(seed, c))
+        result, _ = policy.play(case.problem)
+        out.append(efficiency_eq_5_3(case, result.makespan, result.tool_changes))
+    return np.asarray(out, dtype=np.float64)
 
 
 def _labels(task: tuple[str, int, int, int, str, int], policy_doc: dict[str, Any] | None,
@@ -264,6 +288,11 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
     sbs = best.heuristic
     policy, xs, ys, sizes, added = make_learner(args.learner, sbs, args.seed), [], [], [], []
     policy.origin = origin_of(args, best)
+    start = args.first_case + args.cases  # the validation cases follow the training ones
+    checks = [(args.profile, args.seed, lo, min(lo + args.chunk, start + args.validation_cases),
+               args.rung) for lo in range(start, start + args.validation_cases, args.chunk)]
+    scores: list[float] = []
+    chosen: tuple[int, dict[str, Any]] | None = None  # (iteration, document) of the best
     for it in range(args.iterations + args.expert_iterations):
         doc = None if it == 0 else policy.to_dict()
         digest = doc and hashlib.sha256(json.dumps(PerDecisionPolicy.model_part(doc),
@@ -280,8 +309,18 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
         per_decision = np.concatenate(sizes)
         policy.fit(np.vstack(xs), np.concatenate(ys),
                    np.repeat(np.arange(len(per_decision)), per_decision))
+        if checks:
+            doc = policy.to_dict()
+            done = dict(backend.imap_unordered(functools.partial(validation_chunk,
+                                                                 policy_doc=doc), checks))
+            scores.append(float(np.mean(np.concatenate([done[i] for i in range(len(checks))]))))
+            if chosen is None or scores[-1] > max(scores[:-1]):  # ties: the earlier iterate
+                chosen = (it, doc)
         if on_iteration is not None:
             on_iteration(it, policy, int(sum(added)))
+    if chosen is not None and chosen[0] != len(scores) - 1:
+        origin, policy = policy.origin, policy_from_dict(chosen[1])
+        policy.origin = origin
     out = Path(policy_path) if policy_path is not None else (
         parts / "policy.json" if parts is not None else None)
     if out is not None:
@@ -293,6 +332,10 @@ def train_per_decision(args: PerDecisionTrainArgs, backend: Backend | None = Non
                "sbs_heuristic": sbs, "sbs": best.to_dict(), "rung": args.rung,
                "learner": args.learner, "expert_iterations": args.expert_iterations,
                "rows": int(sum(added)), "rows_per_iteration": added,
+               "validation": None if not checks else {
+                   "cases": args.validation_cases, "first_case": start,
+                   "efficiency_per_iteration": scores, "chosen_iteration": chosen[0] + 1
+                   if chosen is not None else None},
                "seconds": time.perf_counter() - t0,
                "backend": getattr(backend, "describe", lambda: {"backend": backend.name})(),
                "resumed_parts": reused[0], "recomputed_parts": recomputed}

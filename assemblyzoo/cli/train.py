@@ -64,6 +64,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="expert iterations after DAgger's: the expert is the fortified rollout "
                         "over the current policy, not over the SBS (docs/wing-cell.md"
                         "#expert-iteration)")
+    q.add_argument("--validation-cases", type=non_negative_int, default=0,
+                   help="cases right after the training ones on which every iterate plays; the "
+                        "best is the policy kept (DAgger's rule; default 0: the last iterate)")
     q.add_argument("--learner", default="extra-trees", choices=["extra-trees", "neural"],
                    help="the regressor of each outcome's regret: extra-trees, or the neural "
                         "candidate scorer (torch, CPU)")
@@ -184,7 +187,8 @@ def _train_per_decision(args: argparse.Namespace) -> int:
     job = PerDecisionTrainArgs(profile=args.profile, cases=args.cases,
                                first_case=args.first_case, seed=args.seed,
                                iterations=args.iterations, chunk=args.chunk, rung=args.rung,
-                               learner=args.learner, expert_iterations=args.expert_iterations)
+                               learner=args.learner, expert_iterations=args.expert_iterations,
+                               validation_cases=args.validation_cases)
     parts = parts_folder(args.out)
     backend = open_backend(args, args.workers)
     try:

@@ -82,6 +82,9 @@ class PerDecisionArgs:
     expert_iterations: int = 0
     """expert iterations after DAgger's (``train per-decision --expert-iterations``); with
     ``curve``, each iteration's expert (the fortified rollout over it) is scored too"""
+    validation_cases: int = 0
+    """cases after the training ones that pick the best iterate (``train per-decision
+    --validation-cases``; 0: the last iterate)"""
     first_train_case: int | None = None
     """index of the first training case (None: ``cases``, right after the held-out ones);
     a later start keeps more cases of the rung held out for ``bench frontier --policy``"""
@@ -272,7 +275,8 @@ def _train(args: PerDecisionArgs, backend: Any, progress: bool) -> _Trained:
                                first_case=args.train_start(), seed=args.seed,
                                iterations=args.dagger_iterations, chunk=args.chunk,
                                rung=args.rung, learner=args.learner,
-                               expert_iterations=args.expert_iterations)
+                               expert_iterations=args.expert_iterations,
+                               validation_cases=args.validation_cases)
     total = args.train_cases * (args.dagger_iterations + args.expert_iterations + 1)
     with progress_bar(total=total, enabled=progress,
                       desc=f"per-decision {args.profile} labels", unit="cases") as bar:
@@ -356,6 +360,7 @@ def _result(args: PerDecisionArgs, trained: _Trained, rows: list[dict[str, Any]]
         "optimum": _optimum_summary(oracle, same) if oracle else None,
         "training": {"seconds": trained.summary["seconds"], "rows": trained.summary["rows"],
                      "rows_per_iteration": trained.summary["rows_per_iteration"],
+                     "validation": trained.summary.get("validation"),
                      "cases": args.train_cases, "first_case": args.train_start(), "rl": rl},
         "ms_one_spia_run_median": methods["sbs"]["ms_per_case_median"],
         "learning_curve": trained.curve,

@@ -46,6 +46,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         default=d.expert_iterations,
                         help="expert iterations after DAgger's (the expert: the fortified "
                              "rollout over the current policy)")
+    parser.add_argument("--validation-cases", type=non_negative_int, default=0,
+                        help="cases right after the training ones on which every iterate "
+                             "plays; the best is the policy kept and scored (default 0: the "
+                             "last iterate)")
     parser.add_argument("--learner", default=d.learner, choices=["extra-trees", "neural"],
                         help="the policy's regressor of each outcome's regret")
     parser.add_argument("--curve", action="store_true",
@@ -89,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
                                  limit, curve=args.curve, rl_steps=args.rl_steps,
                                  rung=args.rung, learner=args.learner,
                                  expert_iterations=args.expert_iterations,
-                                 first_train_case=args.first_train_case)
+                                 first_train_case=args.first_train_case,
+                                 validation_cases=args.validation_cases)
     run_ = on_backend(args, args.workers, lambda backend: lib.run_profiles(
         [params], backend, progress_enabled(args))[0])
     if args.policy_out is not None:
