@@ -263,10 +263,12 @@ def test_make_policy__names():
 
 def test_chair_anytime__maskable_ppo_trains_saves_and_reloads(tmp_path):
     sb3_contrib = pytest.importorskip("sb3_contrib")
+    from assemblyzoo.training.sb3_files import silent_logger
+
     env = gymnasium.make(ANYTIME)
     model = sb3_contrib.MaskablePPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1,
                                     seed=0, verbose=0)
-    model.learn(total_timesteps=256)
+    silent_logger(model).learn(total_timesteps=256)  # no SB3-<date> folder in /tmp
     path = tmp_path / "chair_anytime_ppo.zip"
     model.save(path)
     loaded = sb3_contrib.MaskablePPO.load(path)

@@ -18,6 +18,7 @@ from assemblyzoo.envs.registration import PETTINGZOO_ENVS  # noqa: E402
 from assemblyzoo.envs.wing.auction_core import OBS_SIZE  # noqa: E402
 from assemblyzoo.training.pz_vec import PettingZooVecEnv  # noqa: E402
 from assemblyzoo.training.rl import RLArgs, pettingzoo_name, train  # noqa: E402
+from assemblyzoo.training.sb3_files import silent_logger  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -128,7 +129,7 @@ def test_maskable_ppo__learn_is_deterministic_for_a_seed():
         venv = PettingZooVecEnv(wing_auction_v0.parallel_env())
         model = MaskablePPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=2,
                             seed=seed, device="cpu")
-        model.learn(total_timesteps=128)
+        silent_logger(model).learn(total_timesteps=128)  # no SB3-<date> folder in /tmp
         return torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach()
 
     assert torch.equal(params(4), params(4))
